@@ -1,0 +1,5 @@
+import sys
+
+from bobgym.cli import main
+
+sys.exit(main())

@@ -1,0 +1,525 @@
+"""Standing push-recovery environments: the segmented-foot biped, the flat-foot biped, the LIP.
+
+The agent must bring the model back to upright rest after pushes without changing its stance.
+One base class does the work; the three public classes only pick the model and its rules.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
+from gymnasium.utils import EzPickle
+
+from bobgym.envs.base import ForcePulse, check_options, validate_action
+from bobgym.models import custom_numeric, model_path
+from bobgym.models.contact_modes import contact_mode
+from bobgym.models.posture import foot_angles, stand
+
+SOLE_POINTS = ("heel", "ball", "toe")  # contact geoms, in observation order
+SOLE_SITES = {"heel": "heel", "ball": "ball", "toe": "toe_tip"}
+RESET_OPTIONS = ("push", "kick", "joints", "random_pushes")
+
+_DOC = """
+    ## Action space
+    ``Box(-1, 1, ({nu},))``: one normalised torque per actuated joint ({joints}). An action ``a``
+    gives the torque ``a * hi`` for ``a >= 0`` and ``a * |lo|`` for ``a < 0``, where ``[lo, hi]``
+    is the actuator's ``ctrlrange`` in the MJCF (asymmetric human strengths), so ``0`` is no torque.
+
+    ## Observation space
+    ``Box(-inf, inf, ({nobs},), float64)``, in this order:
+
+    | slice | meaning | unit |
+    |---|---|---|
+    | ``qpos`` ({nq}) | joint positions in MJCF order: {qpos} | m, rad |
+    | ``qvel`` ({nv}) | joint velocities, same order | m/s, rad/s |
+    | ``com`` (2) | whole-body COM x, z (subtree COM of the root body) | m |
+    | ``com_vel`` (2) | COM velocity x, z | m/s |
+    | ``contact`` ({ncontact}) | ground force (x, z) on each sole point: {sole} | N |
+
+    World x = 0 is the ankle's ground projection at home; the heel is at x = -hl.
+
+    ## Rewards
+    ``healthy_reward`` per step minus ``com_position_weight * |com - com_home|^2``, minus
+    ``com_velocity_weight * |com_vel|^2``, minus ``posture_weight * |q_joints - 0|^2`` and minus
+    ``ctrl_cost_weight * |a|^2``. ``info`` reports each term (``reward_*``).
+
+    ## Starting state
+    The home posture (upright, foot flat, all joint angles 0) plus uniform noise of
+    ``reset_noise_scale`` on the joint angles (the foot kept flat at its home place, the base
+    solved from the leg) and on the joint velocities of the upper body.
+
+    ## Episode end
+    *terminated* on a fall (a floor contact of any geom but the sole points, or the COM below
+    ``fall_height``) or a stance change (a sole point in contact has slid more than ``max_slip``
+    from its home place, the foot has no ground contact, or the contact mode left
+    ``allowed_modes``); ``info["termination"]`` names the cause. *truncated* by the time limit
+    (``max_episode_steps`` = 1000, i.e. 10 s).
+
+    ## Pushes (two kinds; they are not the same thing)
+    - **Force pulse** (``push``): a horizontal force of ``magnitude`` N on ``push_body`` (at its
+      COM, through ``xfrc_applied``), along ``direction`` (+1 forward, -1 backward), from
+      ``onset`` s for ``duration`` s. The whole-body momentum changes by the impulse minus what
+      the ground takes back during the pulse, and the pulse also rotates the body.
+    - **Velocity kick** (``kick``): at ``onset`` s the whole body above the ankle is given a rigid
+      rotation about the ankle such that the COM x-velocity jumps by exactly ``dv`` m/s, with the
+      foot at rest: the Boundary-of-Balance kind of initial condition.
+
+    Reset options: ``{{"push": {{"magnitude": 80, "direction": -1, "duration": 0.1, "onset":
+    0.5}}}}`` (or a list of such dicts), ``{{"kick": {{"dv": 0.3, "onset": 0.0}}}}``,
+    ``{{"joints": {{"hip": 0.1}}}}`` (initial joint angles, foot kept flat) and
+    ``{{"random_pushes": False}}``; an exact
+    push or kick turns the random schedule off for that episode. With ``random_pushes`` on, pulses
+    come at intervals from ``push_interval_range`` s, with magnitudes from
+    ``push_magnitude_range`` N, durations from ``push_duration_range`` s and random direction, all
+    drawn from ``self.np_random``.
+
+    ## Arguments
+    ``xml_file``, ``frame_skip`` (5: 100 Hz control), ``reset_noise_scale``, ``healthy_reward``,
+    ``com_position_weight``, ``com_velocity_weight``, ``posture_weight``, ``ctrl_cost_weight``,
+    ``fall_height``, ``max_slip``, ``random_pushes``, ``push_body``, ``push_magnitude_range``,
+    ``push_duration_range``, ``push_interval_range``, ``render_mode``, ``width``, ``height``,
+    ``camera_name``, ``default_camera_config``.
+"""
+
+
+class StandingEnv(MujocoEnv, EzPickle):
+    """Base of the standing push-recovery envs; subclasses set the model and its rules."""
+
+    MODEL = ""
+    ALLOWED_MODES: tuple[int, ...] = (1,)
+    DEFAULT_FALL_HEIGHT = 0.7
+    DEFAULT_PUSH_BODY = "trunk"
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
+
+    def __init__(
+        self,
+        xml_file: str | None = None,
+        frame_skip: int = 5,
+        reset_noise_scale: float = 0.01,
+        healthy_reward: float = 1.0,
+        com_position_weight: float = 10.0,
+        com_velocity_weight: float = 1.0,
+        posture_weight: float = 0.1,
+        ctrl_cost_weight: float = 1e-3,
+        fall_height: float | None = None,
+        max_slip: float = 0.02,
+        random_pushes: bool = True,
+        push_body: str | None = None,
+        push_magnitude_range: tuple[float, float] = (20.0, 150.0),
+        push_duration_range: tuple[float, float] = (0.05, 0.2),
+        push_interval_range: tuple[float, float] = (1.0, 3.0),
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        camera_name: str | None = None,
+        default_camera_config: dict | None = None,
+        **kwargs,
+    ):
+        fall_height = self.DEFAULT_FALL_HEIGHT if fall_height is None else fall_height
+        push_body = push_body or self.DEFAULT_PUSH_BODY
+        EzPickle.__init__(
+            self, xml_file, frame_skip, reset_noise_scale, healthy_reward, com_position_weight,
+            com_velocity_weight, posture_weight, ctrl_cost_weight, fall_height, max_slip,
+            random_pushes, push_body, push_magnitude_range, push_duration_range,
+            push_interval_range, render_mode, width, height, camera_name, default_camera_config,
+            **kwargs,
+        )  # fmt: skip
+        for name, rng in (
+            ("push_magnitude_range", push_magnitude_range),
+            ("push_duration_range", push_duration_range),
+            ("push_interval_range", push_interval_range),
+        ):
+            if len(rng) != 2 or not 0 <= rng[0] <= rng[1]:
+                raise ValueError(f"{name} must be (low, high) with 0 <= low <= high, got {rng}")
+        if push_duration_range[0] <= 0 or push_interval_range[1] <= 0:
+            raise ValueError("push durations and intervals must be positive")
+        if frame_skip < 1:
+            raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
+        self._reset_noise_scale = reset_noise_scale
+        self._weights = (com_position_weight, com_velocity_weight, posture_weight, ctrl_cost_weight)
+        self._healthy_reward = healthy_reward
+        self._fall_height = fall_height
+        self._max_slip = max_slip
+        self._random_pushes = random_pushes
+        self._push_ranges = (push_magnitude_range, push_duration_range, push_interval_range)
+        MujocoEnv.__init__(
+            self,
+            xml_file or str(model_path(self.MODEL)),
+            frame_skip,
+            observation_space=None,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            default_camera_config=default_camera_config
+            or {"trackbodyid": 1, "distance": 3.0, "lookat": np.array([0.0, 0.0, 0.8]),
+                "elevation": -5.0, "azimuth": 90.0},
+        )  # fmt: skip
+        self.metadata["render_fps"] = int(np.round(1.0 / self.dt))
+        self._setup_indices(push_body)
+        nobs = self.model.nq + self.model.nv + 4 + 2 * len(self._sole_geoms)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (nobs,), np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), np.float32)
+
+    # --- model bookkeeping ----------------------------------------------------------------------
+    def _setup_indices(self, push_body: str) -> None:
+        m = self.model
+        if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, push_body) < 0:
+            raise ValueError(f"push_body {push_body!r} is not a body of {self.MODEL}")
+        self._push_body = m.body(push_body).id
+        self._root = 1  # the root body of the model's tree
+        self._floor = m.geom("floor").id
+        self._sole_names = [g for g in SOLE_POINTS if _geom_id(m, g) >= 0]
+        self._sole_geoms = np.array([m.geom(g).id for g in self._sole_names])
+        self._sole_sites = [m.site(SOLE_SITES[g]).id for g in self._sole_names]
+        self._foot_bodies = {m.geom_bodyid[g] for g in self._sole_geoms}
+        self._torque_lo = -m.actuator_ctrlrange[:, 0]
+        self._torque_hi = m.actuator_ctrlrange[:, 1]
+        joint_names = [m.joint(m.actuator_trnid[i, 0]).name for i in range(m.nu)]
+        self._joint_qpos = np.array([m.joint(j).qposadr[0] for j in joint_names])
+        self.obs_slices = self._obs_slices()
+        self.mass = float(m.body_subtreemass[self._root])
+        self.gravity = float(-m.opt.gravity[2])
+        self._jac = np.zeros((3, m.nv))
+
+    def _obs_slices(self) -> dict[str, slice]:
+        nq, nv = self.model.nq, self.model.nv
+        n = nq + nv
+        return {
+            "qpos": slice(0, nq),
+            "qvel": slice(nq, n),
+            "com": slice(n, n + 2),
+            "com_vel": slice(n + 2, n + 4),
+            "contact": slice(n + 4, n + 4 + 2 * len(self._sole_geoms)),
+        }
+
+    # --- the Gymnasium API ----------------------------------------------------------------------
+    def step(self, action):
+        action = validate_action(action, self.action_space.shape)
+        clipped = np.clip(action, -1.0, 1.0)
+        torque = np.where(clipped >= 0, clipped * self._torque_hi, clipped * self._torque_lo)
+        self._simulate(torque)
+        state = self._measure()
+        reward, terms = self._reward(state, clipped)
+        termination = self._termination(state)
+        info = self._info(state, terms, termination)
+        if self.render_mode == "human":
+            self.render()
+        return self._obs(state), reward, termination is not None, False, info
+
+    def reset_model(self):
+        noise = self._reset_noise_scale
+        joints = {
+            self.model.joint(self.model.actuator_trnid[i, 0]).name: v
+            for i, v in enumerate(self.np_random.uniform(-noise, noise, self.model.nu))
+        }
+        joints = self._clip_to_range({**joints, **self._reset_joints})
+        self._pose(joints)
+        self.data.qvel[self._joint_dofs()] += self.np_random.uniform(
+            -noise, noise, len(self._joint_dofs())
+        )
+        mujoco.mj_forward(self.model, self.data)
+        return self._obs(self._measure())
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        options = check_options(options, RESET_OPTIONS)
+        pushes = options.get("push", [])
+        pushes = [pushes] if isinstance(pushes, dict) else list(pushes)
+        self._pulses = [ForcePulse.from_dict(p) for p in pushes]
+        kick = dict(options.get("kick") or {})
+        if kick and (set(kick) - {"dv", "onset"} or "dv" not in kick):
+            raise ValueError(f"kick needs {{'dv': m/s[, 'onset': s]}}, got {kick}")
+        self._kick = (float(kick["dv"]), float(kick.get("onset", 0.0))) if kick else None
+        if self._kick and not (np.isfinite(self._kick).all() and self._kick[1] >= 0):
+            raise ValueError(f"kick dv and onset must be finite, onset >= 0, got {kick}")
+        self._reset_joints = dict(options.get("joints") or {})
+        exact = bool(self._pulses or self._kick)
+        self._schedule_random = (
+            bool(options.get("random_pushes", self._random_pushes)) and not exact
+        )
+        self._step_count = 0
+        self.data.xfrc_applied[:] = 0.0
+        obs, info = super().reset(seed=seed)
+        if self._schedule_random:
+            self._pulses = [self._random_pulse(after=0.0)]
+        self._home_sites = self.data.site_xpos[self._sole_sites, 0].copy()
+        self._apply_kick_if_due(self.data.time)
+        state = self._measure()
+        return self._obs(state), self._info(state, {}, None)
+
+    def _get_reset_info(self):
+        return {}
+
+    # --- simulation -----------------------------------------------------------------------------
+    def _simulate(self, torque: np.ndarray) -> None:
+        self.data.ctrl[:] = torque
+        dt = self.model.opt.timestep
+        start = self._step_count
+        t0, t1 = start * dt, (start + self.frame_skip) * dt
+        busy = any(p.onset < t1 and p.end > t0 for p in self._pulses) or (
+            self._kick is not None and self._kick[1] < t1
+        )
+        if not busy:
+            self.data.xfrc_applied[self._push_body, 0] = 0.0
+            mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        else:
+            for k in range(self.frame_skip):
+                t = (start + k) * dt
+                self._apply_kick_if_due(t)
+                self.data.xfrc_applied[self._push_body, 0] = sum(
+                    p.force_at(t) for p in self._pulses
+                )
+                mujoco.mj_step(self.model, self.data)
+        self._step_count += self.frame_skip
+        if self._schedule_random and self._pulses[-1].end <= self._step_count * dt:
+            self._pulses.append(self._random_pulse(after=self._pulses[-1].end))
+        mujoco.mj_forward(self.model, self.data)
+        mujoco.mj_subtreeVel(self.model, self.data)
+
+    def _random_pulse(self, after: float) -> ForcePulse:
+        (mag_lo, mag_hi), (dur_lo, dur_hi), (gap_lo, gap_hi) = self._push_ranges
+        rng = self.np_random
+        return ForcePulse(
+            magnitude=float(rng.uniform(mag_lo, mag_hi)),
+            direction=float(rng.choice([-1.0, 1.0])),
+            duration=float(rng.uniform(dur_lo, dur_hi)),
+            onset=after + float(rng.uniform(gap_lo, gap_hi)),
+        )
+
+    def _apply_kick_if_due(self, t: float) -> None:
+        if self._kick is None or t + 1e-9 < self._kick[1]:
+            return
+        mujoco.mj_forward(self.model, self.data)
+        direction = self._kick_direction()
+        mujoco.mj_jacSubtreeCom(self.model, self.data, self._jac, self._root)
+        self.data.qvel[:] += direction * (self._kick[0] / float(self._jac[0] @ direction))
+        self._kick = None
+        mujoco.mj_forward(self.model, self.data)
+
+    # --- measurements ---------------------------------------------------------------------------
+    def _measure(self) -> dict:
+        m, d = self.model, self.data
+        mujoco.mj_subtreeVel(m, d)
+        sole_force = np.zeros((len(self._sole_geoms), 2))
+        in_contact = np.zeros(len(self._sole_geoms), dtype=bool)
+        other_contact = False
+        cop_num = 0.0
+        wrench = np.zeros(6)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            geom = con.geom[1] if con.geom[0] == self._floor else con.geom[0]
+            if self._floor not in (con.geom[0], con.geom[1]):
+                continue
+            slot = np.flatnonzero(self._sole_geoms == geom)
+            if slot.size == 0:
+                other_contact = True
+                continue
+            mujoco.mj_contactForce(m, d, i, wrench)
+            force = con.frame.reshape(3, 3).T @ wrench[:3]  # world frame, on the floor's partner
+            if con.geom[0] == geom:  # the contact force acts on geom[1]; flip for geom[0]
+                force = -force
+            sole_force[slot[0]] += force[[0, 2]]
+            in_contact[slot[0]] |= force[2] > 0
+            cop_num += con.pos[0] * force[2]
+        fz = sole_force[:, 1].sum()
+        return {
+            "com": d.subtree_com[self._root][[0, 2]].copy(),
+            "com_vel": d.subtree_linvel[self._root][[0, 2]].copy(),
+            "sole_force": sole_force,
+            "in_contact": in_contact,
+            "other_contact": other_contact,
+            "cop": cop_num / fz if fz > 1e-6 else float("nan"),
+            "grf": sole_force.sum(axis=0),
+            "mode": contact_mode(*foot_angles(m, d)),
+        }
+
+    def _obs(self, state: dict) -> np.ndarray:
+        d = self.data
+        return np.concatenate(
+            [d.qpos, d.qvel, state["com"], state["com_vel"], state["sole_force"].ravel()]
+        )
+
+    def _reward(self, state: dict, action: np.ndarray) -> tuple[float, dict]:
+        w_pos, w_vel, w_posture, w_ctrl = self._weights
+        terms = {
+            "reward_healthy": self._healthy_reward,
+            "reward_com_position": -w_pos * float(np.sum((state["com"] - self.home_com) ** 2)),
+            "reward_com_velocity": -w_vel * float(np.sum(state["com_vel"] ** 2)),
+            "reward_posture": -w_posture * float(np.sum(self.data.qpos[self._joint_qpos] ** 2)),
+            "reward_ctrl": -w_ctrl * float(np.sum(action**2)),
+        }
+        return sum(terms.values()), terms
+
+    def _termination(self, state: dict) -> str | None:
+        if state["other_contact"]:
+            return "fall: a body other than the foot touched the ground"
+        if state["com"][1] < self._fall_height:
+            return f"fall: COM below {self._fall_height} m"
+        if not state["in_contact"].any():
+            return "stance change: the foot lost ground contact"
+        slip = np.abs(self.data.site_xpos[self._sole_sites, 0] - self._home_sites)
+        if np.any(slip[state["in_contact"]] > self._max_slip):
+            return f"stance change: the foot slid more than {self._max_slip} m"
+        if state["mode"] not in self.ALLOWED_MODES:
+            return f"stance change: contact mode {state['mode']} not in {self.ALLOWED_MODES}"
+        return None
+
+    def _info(self, state: dict, terms: dict, termination: str | None) -> dict:
+        t = self._step_count * self.model.opt.timestep
+        force = sum(p.force_at(t - self.model.opt.timestep) for p in self._pulses)
+        return {
+            "time": t,
+            "com": state["com"],
+            "com_vel": state["com_vel"],
+            "cop": state["cop"],
+            "contact_mode": state["mode"],
+            "ground_reaction": state["grf"],
+            "push_force": force,
+            "push_active": force != 0.0,
+            "termination": termination,
+            **terms,
+        }
+
+    # --- postures -------------------------------------------------------------------------------
+    @property
+    def home_com(self) -> np.ndarray:
+        """COM (x, z) of the home posture."""
+        if not hasattr(self, "_home_com"):
+            data = mujoco.MjData(self.model)
+            stand(self.model, data)
+            self._home_com = data.subtree_com[self._root][[0, 2]].copy()
+        return self._home_com
+
+    def _pose(self, joints: dict[str, float]) -> None:
+        stand(self.model, self.data, joints)
+
+    def _clip_to_range(self, joints: dict[str, float]) -> dict[str, float]:
+        out = {}
+        for name, value in joints.items():
+            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name) < 0:
+                raise ValueError(f"unknown joint {name!r} in reset option 'joints'")
+            lo, hi = self.model.joint(name).range
+            out[name] = float(np.clip(value, lo, hi))
+        return out
+
+    def _joint_dofs(self) -> np.ndarray:
+        m = self.model
+        return np.array([m.jnt_dofadr[m.actuator_trnid[i, 0]] for i in range(m.nu)])
+
+    def _kick_direction(self) -> np.ndarray:
+        """qvel direction of a rigid rotation of the body above the ankle about the ankle."""
+        m, d = self.model, self.data
+        u = np.zeros(m.nv)
+        ankle = d.site_xpos[m.site("ankle").id]
+        hip = d.xpos[self._root]
+        u[m.joint("rooty").dofadr[0]] = 1.0
+        u[m.joint("ankle").dofadr[0]] = -1.0
+        # velocity of the hip point under a unit rotation about +y through the ankle
+        u[m.joint("rootx").dofadr[0]] = hip[2] - ankle[2]
+        u[m.joint("rootz").dofadr[0]] = -(hip[0] - ankle[0])
+        return u
+
+
+def _geom_id(model: mujoco.MjModel, name: str) -> int:
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+
+
+def _doc(cls: type[StandingEnv]) -> str:
+    model = mujoco.MjModel.from_xml_path(str(model_path(cls.MODEL)))
+    sole = [g for g in SOLE_POINTS if _geom_id(model, g) >= 0]
+    joints = [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)]
+    qpos = [model.joint(j).name for j in range(model.njnt)]
+    return _DOC.format(
+        nu=model.nu, joints=", ".join(joints), nobs=model.nq + model.nv + 4 + 2 * len(sole),
+        nq=model.nq, nv=model.nv, qpos=", ".join(qpos), ncontact=2 * len(sole),
+        sole=", ".join(sole),
+    )  # fmt: skip
+
+
+class SegmentedFootStandEnv(StandingEnv):
+    """The whole-body biped with segmented feet standing in double stance (paper's Fig. 1).
+
+    The foot may rock on the heel, pivot on the ball and roll onto the toe: contact modes 1, 2, 4,
+    5 and 7 all keep the stance.
+    """
+
+    MODEL = "segmented"
+    ALLOWED_MODES = (1, 2, 4, 5, 7)
+
+
+class FlatFootStandEnv(StandingEnv):
+    """The whole-body biped with flat (rigid) feet: only contact mode 1 keeps the stance."""
+
+    MODEL = "flat"
+    ALLOWED_MODES = (1,)
+
+
+class LIPStandEnv(StandingEnv):
+    """The footed linear inverted pendulum: a point mass at constant height on a rigid foot.
+
+    The ankle torque ``tau`` is the only control: it pushes the mass with ``tau / y0`` and puts the
+    COP at ``x - tau / (m g)``. Pushes act on the point mass. The foot is flat by the LIP's own
+    assumption (fixed in the MJCF); the ground reaction is the LIP's (``Fx = tau / y0``,
+    ``Fz = m g``, shared by heel and toe by the lever rule), and the stance changes when the COP
+    leaves the foot (it would tip) or ``|Fx| > mu Fz`` (it would slide).
+    """
+
+    MODEL = "lip"
+    ALLOWED_MODES = (1,)
+    DEFAULT_FALL_HEIGHT = 0.9
+    DEFAULT_PUSH_BODY = "com"
+
+    def _pose(self, joints: dict[str, float]) -> None:
+        self.data.qpos[:] = self.model.qpos0
+        self.data.qvel[:] = 0.0
+        for name, value in joints.items():
+            self.data.qpos[self.model.joint(name).qposadr[0]] = value
+        mujoco.mj_forward(self.model, self.data)
+
+    def _measure(self) -> dict:
+        m, d = self.model, self.data
+        mujoco.mj_subtreeVel(m, d)
+        heel, toe = self.data.site_xpos[self._sole_sites, 0]
+        fx, fz = float(d.actuator_force[0]), self.mass * self.gravity
+        com = d.subtree_com[self._root][[0, 2]].copy()
+        cop = com[0] - fx * self.lip_height / fz
+        share = np.array([toe - cop, cop - heel]) / (toe - heel)  # lever rule, heel and toe
+        return {
+            "com": com,
+            "com_vel": d.subtree_linvel[self._root][[0, 2]].copy(),
+            "sole_force": np.outer(share, [fx, fz]),
+            "in_contact": share >= 0,
+            "other_contact": False,
+            "cop": cop,
+            "grf": np.array([fx, fz]),
+            "mode": 1,
+        }
+
+    def _termination(self, state: dict) -> str | None:
+        heel, toe = self.data.site_xpos[self._sole_sites, 0]
+        if not heel <= state["cop"] <= toe:
+            return "stance change: the COP left the foot (it tips)"
+        fx, fz = state["grf"]
+        if abs(fx) > self.mu * fz:
+            return "stance change: friction exceeded (the foot slides)"
+        return None
+
+    @property
+    def mu(self) -> float:
+        return custom_numeric(self.model, "friction_mu")
+
+    def _kick_direction(self) -> np.ndarray:
+        u = np.zeros(self.model.nv)
+        u[self.model.joint("lip_x").dofadr[0]] = 1.0
+        return u
+
+    @property
+    def lip_height(self) -> float:
+        return custom_numeric(self.model, "lip_y0")
+
+
+for _cls in (SegmentedFootStandEnv, FlatFootStandEnv, LIPStandEnv):
+    _cls.__doc__ += _doc(_cls)
