@@ -53,8 +53,10 @@ _DOC = """
     ## Episode end
     *terminated* on a fall (a floor contact of any geom but the sole points, or the COM below
     ``fall_height``) or a stance change (a sole point in contact has slid more than ``max_slip``
-    from its home place, the foot has no ground contact, or the contact mode left
-    ``allowed_modes``); ``info["termination"]`` names the cause. *truncated* by the time limit
+    from its home place, the foot has no ground contact, or the contact mode left the env's
+    allowed modes); ``info["termination"]`` names the cause. The contact mode comes from the
+    foot and toe angles (``bobgym.models.contact_modes``); a link with two sole points on the
+    ground counts as flat. *truncated* by the time limit
     (``max_episode_steps`` = 1000, i.e. 10 s).
 
     ## Pushes (two kinds; they are not the same thing)
@@ -325,6 +327,14 @@ class StandingEnv(MujocoEnv, EzPickle):
             in_contact[slot[0]] |= force[2] > 0
             cop_num += con.pos[0] * force[2]
         fz = sole_force[:, 1].sum()
+        theta_foot, theta_toe = foot_angles(m, d)
+        # Two sole points on the ground make their link flat: what is left of its angle is the
+        # soft contacts' sub-millimetre penetration, not a rotation (it would read as mode 3).
+        touching = dict(zip(self._sole_names, in_contact))
+        if touching.get("heel") and touching.get("ball"):
+            theta_foot = 0.0
+        if touching.get("ball") and touching.get("toe"):
+            theta_toe = 0.0
         return {
             "com": d.subtree_com[self._root][[0, 2]].copy(),
             "com_vel": d.subtree_linvel[self._root][[0, 2]].copy(),
@@ -333,7 +343,7 @@ class StandingEnv(MujocoEnv, EzPickle):
             "other_contact": other_contact,
             "cop": cop_num / fz if fz > 1e-6 else float("nan"),
             "grf": sole_force.sum(axis=0),
-            "mode": contact_mode(*foot_angles(m, d)),
+            "mode": contact_mode(theta_foot, theta_toe),
         }
 
     def _obs(self, state: dict) -> np.ndarray:

@@ -177,3 +177,19 @@ def test_velocity_kick_sets_com_velocity_with_the_foot_at_rest(env_id):
         foot = env.model.body("foot").id
         mujoco.mj_objectVelocity(env.model, env.data, mujoco.mjtObj.mjOBJ_BODY, foot, velocity, 0)
         assert np.abs(velocity).max() < 1e-9
+
+
+@pytest.mark.parametrize(("ankle", "modes"), [(0.6, {2, 7}), (-0.9, {4})])
+def test_segmented_foot_rocks_on_ball_and_heel(ankle, modes):
+    """A strong plantarflexion lifts the heel (pivot on the ball); dorsiflexion lifts the toes."""
+    env = gym.make("SegmentedFootStand-v0", random_pushes=False, reset_noise_scale=0.0)
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape)
+    action[3] = ankle  # the ankle actuator
+    seen = set()
+    for _ in range(8):
+        _, _, terminated, _, info = env.step(action)
+        seen.add(info["contact_mode"])
+        if terminated:
+            break
+    assert seen & modes, seen

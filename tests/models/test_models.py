@@ -103,3 +103,20 @@ def test_model_names_and_hashes():
     with pytest.raises(ValueError, match="unknown model 'walker'"):
         load_model("walker")
     assert math.isfinite(custom_numeric(load_model("segmented"), "stature"))
+
+
+@pytest.mark.parametrize(
+    ("ankle", "toe", "mode"),
+    [(0.0, 0.0, 1), (0.3, 0.3, 2), (-0.2, 0.0, 4), (0.0, 0.3, 5), (0.3, 0.5, 7)],
+)
+def test_contact_mode_of_model_postures(ankle, toe, mode):
+    """Foot and toe postures of the MuJoCo model map to the paper's modes."""
+    from bobgym.models.contact_modes import contact_mode
+
+    model = load_model("segmented")
+    data = mujoco.MjData(model)
+    stand(model, data)
+    data.qpos[model.joint("ankle").qposadr[0]] = ankle
+    data.qpos[model.joint("toe").qposadr[0]] = toe
+    mujoco.mj_kinematics(model, data)
+    assert contact_mode(*foot_angles(model, data)) == mode
