@@ -1,0 +1,50 @@
+"""Speed of the BoB labeler: wall time of a full BoB, median seconds and iterations per solve.
+
+Goal (issue 3): the whole segmented-foot BoB under 60 s on 2 cores, each solve under 1 s. The
+peer measured in the same run is the LIP BoB through the same NLP code path.
+
+    python benchmarks/bob_speed.py [--model segmented] [--spacing 0.02] [--workers 2]
+                                   [--max-points N] [--intervals N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from bobgym.labelers.bob import BobConfig, run_bob
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--model", default="segmented")
+    ap.add_argument("--spacing", type=float, default=0.02)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--max-points", type=int, default=None)
+    ap.add_argument("--intervals", type=int, default=None)
+    args = ap.parse_args()
+    peer = run_bob(BobConfig(model="lip", spacing=args.spacing), workers=args.workers)
+    res = run_bob(
+        BobConfig(model=args.model, spacing=args.spacing, max_points=args.max_points,
+                  n_intervals=args.intervals),
+        workers=args.workers,
+    )
+    ok = sum((p["status_min"] == "ok") + (p["status_max"] == "ok") for p in res["points"])
+    report = {
+        "model": args.model,
+        "wall_s": res["wall_s"],
+        "solves": res["solves"],
+        "valid": ok,
+        "median_solve_s": res["median_solve_s"],
+        "median_iterations": res["median_iterations"],
+        "lip_wall_s": peer["wall_s"],
+        "lip_median_solve_s": peer["median_solve_s"],
+        "ratio_median_solve_vs_lip": res["median_solve_s"] / peer["median_solve_s"],
+        "goal_wall_s": 60.0,
+        "goal_solve_s": 1.0,
+    }
+    print(json.dumps(report, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,58 @@
+"""``bobgym bob``: compute a Boundary of Balance (paper Eq. 13) and write the label dataset."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register the ``bob`` sub-command."""
+    p = subparsers.add_parser("bob", help="Boundary of Balance by trajectory optimisation")
+    p.add_argument("--model", required=True, help="lip, flat or segmented")
+    p.add_argument("--spacing", type=float, default=0.02, help="x~ grid spacing in m")
+    p.add_argument("--y", type=float, default=1.12, help="initial COM height y~ in m")
+    p.add_argument("--out", type=Path, default=None, help="Parquet dataset (resumes if present)")
+    p.add_argument("--plot", type=Path, default=None, help="state-space figure (PNG)")
+    p.add_argument("--workers", type=int, default=1, help="solver processes")
+    p.add_argument("--intervals", type=int, default=None, help="mesh intervals (default per model)")
+    p.add_argument("--max-points", type=int, default=None, help="cap points per outward chain")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from bobgym.cli import print_result
+    from bobgym.labelers.bob import BobConfig, run_bob
+
+    cfg = BobConfig(
+        model=args.model,
+        spacing=args.spacing,
+        y=args.y,
+        n_intervals=args.intervals,
+        max_points=args.max_points,
+    )
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    with tqdm(desc=f"BoB {cfg.model}", unit="solve", disable=args.json) as bar:
+        result = run_bob(cfg, out=args.out, workers=args.workers, progress=bar.update)
+    if args.plot is not None:
+        from bobgym.labelers.plot import plot_bob
+
+        plot_bob(result, args.plot)
+    ok = sum((p["status_min"] == "ok") + (p["status_max"] == "ok") for p in result["points"])
+    lines = [
+        f"BoB of {cfg.model} (hash {result['model_hash']}), y~ = {cfg.y} m, "
+        f"spacing {cfg.spacing} m: {ok} valid of {result['solves']} solves, "
+        f"wall {result['wall_s']:.1f} s, median solve {result['median_solve_s']:.3f} s"
+    ]
+    lines.append(f"{'x~ (m)':>9} {'v_min':>9} {'v_max':>9}  status_min / status_max")
+    for p in result["points"]:
+        f = lambda v: f"{v:9.4f}" if v is not None else f"{'-':>9}"  # noqa: E731
+        lines.append(
+            f"{p['x']:9.3f} {f(p['v_min'])} {f(p['v_max'])}  {p['status_min']} / {p['status_max']}"
+        )
+    print_result(result, args.json, "\n".join(lines))
+    return 0

@@ -1,0 +1,219 @@
+"""Boundary of Balance (paper Eq. 13): sweep of extreme initial COM x-velocities over x~.
+
+For each sampled COM position ``(x~, y~)`` on a grid of spacing ``s`` through the home COM x, the
+initial COM x-velocity is maximised and minimised (two NLPs, see
+:mod:`bobgym.labelers.transcription`). Four independent chains (direction max/min x side
+forward/backward) walk outward from the home position, each warm-starting from its last
+converged neighbour (retrying cold once on failure) and stopping after ``stop_after`` consecutive
+points without a valid value: the x-extent of the BoB is where no velocity is feasible. Chains run
+in separate processes (CasADi's IPOPT must not be run in threads).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from bobgym.labelers import dataset as ds
+from bobgym.labelers.transcription import BobProblem, Transcription
+from bobgym.models import load_model, model_hash
+
+
+@dataclass(frozen=True)
+class BobConfig:
+    """Settings of one BoB sweep."""
+
+    model: str
+    spacing: float = 0.02
+    y: float = 1.12
+    n_intervals: int | None = None  # default per model
+    x_range: tuple[float, float] | None = None  # search range for x~; default per model
+    stop_after: int = 2
+    max_points: int | None = None  # cap per chain (small test BoBs)
+
+    def __post_init__(self) -> None:
+        if not self.spacing > 0:
+            raise ValueError(f"spacing must be > 0, got {self.spacing}")
+        if self.model not in ("lip", "flat", "segmented"):
+            raise ValueError(f"unknown model {self.model!r}; choose lip, flat or segmented")
+
+
+DEFAULT_INTERVALS = {"lip": 300, "flat": 30, "segmented": 30}
+DEFAULT_RANGE = {"lip": (-1.3, 1.3), "flat": (-0.6, 0.6), "segmented": (-0.6, 0.6)}
+
+
+def make_problem(name: str) -> BobProblem:
+    """The BoB problem of a named model, built from its MJCF."""
+    model = load_model(name)
+    if name == "lip":
+        from bobgym.labelers.lip_problem import LipProblem
+
+        return LipProblem(model)
+    from bobgym.labelers.wholebody import WholeBodyProblem
+
+    return WholeBodyProblem(model, segmented=(name == "segmented"))
+
+
+def chains(cfg: BobConfig, home_x: float) -> list[tuple[str, list[float]]]:
+    """The four outward chains ``(direction, [x~...])`` of a sweep."""
+    lo, hi = cfg.x_range or DEFAULT_RANGE[cfg.model]
+    s = cfg.spacing
+    fwd = [round(home_x + k * s, 6) for k in range(int(np.floor((hi - home_x) / s)) + 1)]
+    bwd = [round(home_x - k * s, 6) for k in range(1, int(np.floor((home_x - lo) / s)) + 1)]
+    if cfg.max_points is not None:
+        fwd, bwd = fwd[: cfg.max_points], bwd[: cfg.max_points]
+    out = []
+    for d in ("max", "min"):
+        out += [(d, fwd), (d, bwd)]
+    return [c for c in out if c[1]]
+
+
+def _row(cfg: BobConfig, x: float, direction: str, res, n: int, horizon: float) -> dict:  # noqa: ANN001
+    return {
+        "model": cfg.model,
+        "x": float(x),
+        "y": float(cfg.y),
+        "direction": direction,
+        "value": res.value,
+        "status": res.status,
+        "solve_s": float(res.solve_s),
+        "iterations": int(res.iterations),
+        "violation": float(res.violation),
+        "worst_constraint": res.worst,
+        "n_intervals": int(n),
+        "horizon": float(horizon),
+        "model_hash": model_hash(cfg.model),
+        "version": ds.package_version(),
+    }
+
+
+def run_chain(
+    cfg: BobConfig, direction: str, xs: list[float], out: str | None, done: dict
+) -> list[dict]:
+    """Solve one chain in this process; write each finished point as a part file."""
+    problem = make_problem(cfg.model)
+    n = cfg.n_intervals or DEFAULT_INTERVALS[cfg.model]
+    tr = Transcription(problem, n_intervals=n)
+    rows: list[dict] = []
+    w_prev: np.ndarray | None = None
+    misses = 0
+    for x in xs:
+        k = (cfg.model, round(x, 4), round(cfg.y, 4), direction)
+        if k in done:  # resume: reuse the finished row (and its trajectory as warm start)
+            row, w = done[k]
+            rows.append(row)
+            misses = 0 if row["status"] == "ok" else misses + 1
+            if row["status"] == "ok" and w is not None:
+                w_prev = np.asarray(w)
+            if misses >= cfg.stop_after:
+                break
+            continue
+        res = tr.solve(x, cfg.y, direction, w_prev)
+        if res.status != "ok" and w_prev is not None:
+            cold = tr.solve(x, cfg.y, direction, None)
+            cold.solve_s += res.solve_s
+            cold.iterations += res.iterations
+            res = cold
+        row = _row(cfg, x, direction, res, n, problem.horizon)
+        rows.append(row)
+        if out is not None:
+            traj = {
+                "model": cfg.model,
+                "x": float(x),
+                "y": float(cfg.y),
+                "direction": direction,
+                "nv": problem.nv,
+                "w": res.w.tolist(),
+            }
+            ds.write_part(Path(out), row, traj)
+        if res.status == "ok":
+            w_prev, misses = res.w, 0
+        else:
+            misses += 1
+            if misses >= cfg.stop_after:
+                break
+    return rows
+
+
+def run_bob(
+    cfg: BobConfig,
+    out: Path | None = None,
+    workers: int = 1,
+    progress: Callable[[int], None] | None = None,
+) -> dict:
+    """Run (or resume) a BoB sweep; returns the summary of the issue's JSON output."""
+    if workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {workers}")
+    t0 = time.perf_counter()
+    h = model_hash(cfg.model)
+    done: dict = {}
+    if out is not None:
+        rows, trajs = ds.read_all(Path(out), cfg.model, h)
+        tmap = {ds.key(t): t["w"] for t in trajs}
+        done = {ds.key(r): (r, tmap.get(ds.key(r))) for r in rows}
+    # resumed rows only count if they belong to this mesh
+    n = cfg.n_intervals or DEFAULT_INTERVALS[cfg.model]
+    done = {k: v for k, v in done.items() if v[0]["n_intervals"] == n}
+    home = make_problem(cfg.model).home_x() if cfg.model != "lip" else 0.0
+    jobs = chains(cfg, _grid_anchor(cfg, home))
+    all_rows: list[dict] = []
+    outs = str(out) if out is not None else None
+    if workers == 1:
+        for d, xs in jobs:
+            rs = run_chain(cfg, d, xs, outs, done)
+            all_rows += rs
+            if progress:
+                progress(len(rs))
+    else:
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+            futs = [ex.submit(run_chain, cfg, d, xs, outs, done) for d, xs in jobs]
+            for f in as_completed(futs):
+                rs = f.result()
+                all_rows += rs
+                if progress:
+                    progress(len(rs))
+    if out is not None:
+        ds.merge_parts(Path(out), cfg.model, h)
+    return summarize(cfg, all_rows, time.perf_counter() - t0)
+
+
+def _grid_anchor(cfg: BobConfig, home: float) -> float:
+    """Grid through the home COM x (paper: x0 = 0.001 m for the whole body, 0 for the LIP)."""
+    return round(home, 6)
+
+
+def summarize(cfg: BobConfig, rows: list[dict], wall_s: float) -> dict:
+    """The ``bobgym bob --json`` object."""
+    by_x: dict[float, dict] = {}
+    for r in rows:
+        p = by_x.setdefault(
+            round(r["x"], 6),
+            {
+                "x": round(r["x"], 6),
+                "v_min": None,
+                "v_max": None,
+                "status_min": None,
+                "status_max": None,
+            },
+        )
+        p[f"v_{r['direction']}"] = r["value"]
+        p[f"status_{r['direction']}"] = r["status"]
+    times = [r["solve_s"] for r in rows]
+    return {
+        "model": cfg.model,
+        "model_hash": model_hash(cfg.model),
+        "spacing": cfg.spacing,
+        "y": cfg.y,
+        "points": [by_x[k] for k in sorted(by_x)],
+        "wall_s": wall_s,
+        "solves": len(rows),
+        "median_solve_s": float(np.median(times)) if times else None,
+        "median_iterations": float(np.median([r["iterations"] for r in rows])) if rows else None,
+    }

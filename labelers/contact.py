@@ -1,0 +1,117 @@
+"""Smooth COP limits of the segmented foot (paper Eq. 7-9) and foot parameters from the MJCF.
+
+The paper approximates the piecewise-constant, mode-dependent COP limits by tanh "step" surfaces
+of the global foot and toe angles (theta1, theta2), but does not publish its ellipse parameters.
+This module uses its own surfaces, built from three smooth indicators (s(z) = (1 + tanh(z))/2):
+
+    b  = s((FOOT_FLAT[0] - theta1) / DELTA)   heel lifted (modes 2, 7)
+    h  = s((theta1 - FOOT_FLAT[1]) / DELTA)   front lifted, rocking on the heel (mode 4)
+    t  = s((theta2 - TOE_FLAT) / DELTA)       toe lifted off the ground (modes 5, 7)
+
+    LL = -hl + (al + hl) b                                                  (cf. Eq. 8)
+    UL = (fl - hl) - (fl - hl - al - eps b) t (1 - h) - (fl - eps) h        (cf. Eq. 9)
+
+Inside each mode the indicators are 0 or 1 up to exp(-2 d / DELTA), d the angular distance to the
+nearest mode border, so the surfaces equal the piecewise-constant limits (modes 1, 2, 4, 5, 7 with
+the paper's eps = 0.01 m relaxation of the upper bound in modes 4 and 7) to within
+(fl + eps) exp(-2 d / DELTA): below 1 mm for d >= BORDER_MARGIN. The borders are the paper's
+(foot flat for theta1 in [-0.012, 0.0628] rad, toe flat for |theta2| <= 0.01 rad), taken from
+:mod:`bobgym.models.contact_modes`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import mujoco
+import numpy as np
+
+from bobgym.models import custom_numeric
+from bobgym.models.contact_modes import FOOT_FLAT, TOE_FLAT
+
+DELTA = 0.003  # rad, stiffness of the tanh steps
+EPS = 0.01  # m, paper's relaxation of the upper bound in modes 4 and 7
+BORDER_MARGIN = 0.012  # rad: (fl + eps) exp(-2 * 0.012 / 0.003) < 1 mm
+
+
+@dataclass(frozen=True)
+class FootParams:
+    """Foot dimensions (m) and friction coefficient, read from the MJCF ``<custom>`` block."""
+
+    fl: float
+    hl: float
+    al: float
+    tl: float
+    fh: float
+    sh: float
+    mu: float
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel) -> FootParams:
+        """Read ``foot_*`` and ``friction_mu`` numerics from a compiled model."""
+        get = lambda n: custom_numeric(model, n)  # noqa: E731
+        return cls(
+            get("foot_fl"),
+            get("foot_hl"),
+            get("foot_al"),
+            get("foot_tl"),
+            get("foot_fh"),
+            get("foot_sh"),
+            get("friction_mu"),
+        )
+
+
+def _step(z: Any) -> Any:
+    if isinstance(z, (ca.SX, ca.MX, ca.DM)):
+        return 0.5 * (1 + ca.tanh(z))
+    return 0.5 * (1 + np.tanh(z))
+
+
+def cop_limit_surfaces(theta1: Any, theta2: Any, foot: FootParams) -> tuple[Any, Any]:
+    """Smooth lower and upper COP limits ``(LL, UL)`` in the ankle frame (paper Eq. 7-9).
+
+    Works on floats, numpy arrays and CasADi expressions alike.
+    """
+    b = _step((FOOT_FLAT[0] - theta1) / DELTA)
+    h = _step((theta1 - FOOT_FLAT[1]) / DELTA)
+    t = _step((theta2 - TOE_FLAT) / DELTA)
+    fl, hl, al = foot.fl, foot.hl, foot.al
+    lower = -hl + (al + hl) * b
+    upper = (fl - hl) - (fl - hl - al - EPS * b) * t * (1 - h) - (fl - EPS) * h
+    return lower, upper
+
+
+def piecewise_limits(mode: int, foot: FootParams) -> tuple[float, float]:
+    """Piecewise-constant limits of a feasible mode, with the eps relaxation in modes 4 and 7."""
+    from bobgym.models.contact_modes import cop_limits
+
+    lo, hi = cop_limits(mode, foot.hl, foot.al, foot.fl)
+    if mode in (4, 7):
+        hi += EPS
+    return lo, hi
+
+
+def border_distance(theta1: float, theta2: float) -> float:
+    """Angular distance of (theta1, theta2) to the nearest border used by the surfaces."""
+    return float(
+        min(abs(theta1 - FOOT_FLAT[0]), abs(theta1 - FOOT_FLAT[1]), abs(theta2 - TOE_FLAT))
+    )
+
+
+def flat_limits(foot: FootParams) -> tuple[float, float]:
+    """COP limits of mode 1 (flat foot, and the LIP's finite foot): [-hl, fl - hl]."""
+    return -foot.hl, foot.fl - foot.hl
+
+
+__all__ = [
+    "BORDER_MARGIN",
+    "DELTA",
+    "EPS",
+    "FootParams",
+    "border_distance",
+    "cop_limit_surfaces",
+    "flat_limits",
+    "piecewise_limits",
+]
