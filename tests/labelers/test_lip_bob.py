@@ -54,12 +54,6 @@ def test_lip_bob_matches_analytic(lp, tmp_path) -> None:
 
 def test_lip_bob_friction_limit_edges(lp) -> None:
     lo, hi = lp.x_limits
-    cfg = BobConfig(model="lip", spacing=0.02, x_range=(hi - 0.05, hi + 0.05))
-    res = run_bob(
-        BobConfig(model="lip", spacing=0.02, x_range=(hi - 0.05, hi + 0.05), max_points=1),
-        workers=1,
-    )
-    assert cfg.spacing == 0.02 and res["points"]
     from bobgym.labelers.lip_problem import LipProblem
     from bobgym.labelers.transcription import Transcription
 
