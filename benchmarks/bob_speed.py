@@ -25,8 +25,12 @@ def main() -> None:
     args = ap.parse_args()
     peer = run_bob(BobConfig(model="lip", spacing=args.spacing), workers=args.workers)
     res = run_bob(
-        BobConfig(model=args.model, spacing=args.spacing, max_points=args.max_points,
-                  n_intervals=args.intervals),
+        BobConfig(
+            model=args.model,
+            spacing=args.spacing,
+            max_points=args.max_points,
+            n_intervals=args.intervals,
+        ),
         workers=args.workers,
     )
     ok = sum((p["status_min"] == "ok") + (p["status_max"] == "ok") for p in res["points"])
