@@ -65,7 +65,6 @@ class StandingController:
         xi = x + xdot / omega
         cop = xi + self.k_xi * (xi - self.home[0])
         cop_clipped = float(np.clip(cop, *self.support))
-        tau = np.zeros(len(self.joints))
         q = dict(zip(self.joints, qpos[self.qpos_index]))
         qd = dict(zip(self.joints, qvel[self.qvel_index]))
         if self.is_lip:

@@ -15,7 +15,7 @@ from gymnasium.utils import EzPickle
 from bobgym.envs.base import ForcePulse, check_options, validate_action
 from bobgym.models import custom_numeric, model_path
 from bobgym.models.contact_modes import contact_mode
-from bobgym.models.posture import foot_angles, stand
+from bobgym.models.posture import foot_angles, foot_bodies, stand
 
 SOLE_POINTS = ("heel", "ball", "toe")  # contact geoms, in observation order
 SOLE_SITES = {"heel": "heel", "ball": "ball", "toe": "toe_tip"}
@@ -177,7 +177,10 @@ class StandingEnv(MujocoEnv, EzPickle):
         self._sole_names = [g for g in SOLE_POINTS if _geom_id(m, g) >= 0]
         self._sole_geoms = np.array([m.geom(g).id for g in self._sole_names])
         self._sole_sites = [m.site(SOLE_SITES[g]).id for g in self._sole_names]
-        self._foot_bodies = {m.geom_bodyid[g] for g in self._sole_geoms}
+        self._sole_slot = {int(g): i for i, g in enumerate(self._sole_geoms)}
+        self._sole_slot_by_name = {n: i for i, n in enumerate(self._sole_names)}
+        self._foot_bodies = foot_bodies(m)
+        self._wrench = np.zeros(6)
         self._torque_lo = -m.actuator_ctrlrange[:, 0]
         self._torque_hi = m.actuator_ctrlrange[:, 1]
         joint_names = [m.joint(m.actuator_trnid[i, 0]).name for i in range(m.nu)]
@@ -185,6 +188,7 @@ class StandingEnv(MujocoEnv, EzPickle):
         self.obs_slices = self._obs_slices()
         self.mass = float(m.body_subtreemass[self._root])
         self.gravity = float(-m.opt.gravity[2])
+        self.home_com = self._home_com_of_model()
         self._jac = np.zeros((3, m.nv))
 
     def _obs_slices(self) -> dict[str, slice]:
@@ -219,7 +223,7 @@ class StandingEnv(MujocoEnv, EzPickle):
             for i, v in enumerate(self.np_random.uniform(-noise, noise, self.model.nu))
         }
         joints = self._clip_to_range({**joints, **self._reset_joints})
-        self._pose(joints)
+        self._pose(self.data, joints)
         self.data.qvel[self._joint_dofs()] += self.np_random.uniform(
             -noise, noise, len(self._joint_dofs())
         )
@@ -279,7 +283,6 @@ class StandingEnv(MujocoEnv, EzPickle):
         if self._schedule_random and self._pulses[-1].end <= self._step_count * dt:
             self._pulses.append(self._random_pulse(after=self._pulses[-1].end))
         mujoco.mj_forward(self.model, self.data)
-        mujoco.mj_subtreeVel(self.model, self.data)
 
     def _random_pulse(self, after: float) -> ForcePulse:
         (mag_lo, mag_hi), (dur_lo, dur_hi), (gap_lo, gap_hi) = self._push_ranges
@@ -309,32 +312,34 @@ class StandingEnv(MujocoEnv, EzPickle):
         in_contact = np.zeros(len(self._sole_geoms), dtype=bool)
         other_contact = False
         cop_num = 0.0
-        wrench = np.zeros(6)
+        wrench = self._wrench
         for i in range(d.ncon):
-            con = d.contact[i]
-            geom = con.geom[1] if con.geom[0] == self._floor else con.geom[0]
-            if self._floor not in (con.geom[0], con.geom[1]):
+            g0, g1 = d.contact.geom[i]
+            if self._floor not in (g0, g1):
                 continue
-            slot = np.flatnonzero(self._sole_geoms == geom)
-            if slot.size == 0:
+            geom = g1 if g0 == self._floor else g0
+            slot = self._sole_slot.get(geom)
+            if slot is None:
                 other_contact = True
                 continue
             mujoco.mj_contactForce(m, d, i, wrench)
-            force = con.frame.reshape(3, 3).T @ wrench[:3]  # world frame, on the floor's partner
-            if con.geom[0] == geom:  # the contact force acts on geom[1]; flip for geom[0]
+            # world frame; the force acts on geom[1], so flip it when the sole is geom[0]
+            force = d.contact.frame[i].reshape(3, 3).T @ wrench[:3]
+            if g0 == geom:
                 force = -force
-            sole_force[slot[0]] += force[[0, 2]]
-            in_contact[slot[0]] |= force[2] > 0
-            cop_num += con.pos[0] * force[2]
+            sole_force[slot] += force[[0, 2]]
+            in_contact[slot] |= force[2] > 0
+            cop_num += d.contact.pos[i][0] * force[2]
         fz = sole_force[:, 1].sum()
-        theta_foot, theta_toe = foot_angles(m, d)
+        theta_foot, theta_toe = foot_angles(m, d, self._foot_bodies)
         # Two sole points on the ground make their link flat: what is left of its angle is the
         # soft contacts' sub-millimetre penetration, not a rotation (it would read as mode 3).
-        touching = dict(zip(self._sole_names, in_contact))
-        if touching.get("heel") and touching.get("ball"):
-            theta_foot = 0.0
-        if touching.get("ball") and touching.get("toe"):
-            theta_toe = 0.0
+        heel, ball, toe = (self._sole_slot_by_name.get(n) for n in SOLE_POINTS)
+        if ball is not None and in_contact[ball]:
+            if heel is not None and in_contact[heel]:
+                theta_foot = 0.0
+            if toe is not None and in_contact[toe]:
+                theta_toe = 0.0
         return {
             "com": d.subtree_com[self._root][[0, 2]].copy(),
             "com_vel": d.subtree_linvel[self._root][[0, 2]].copy(),
@@ -356,10 +361,10 @@ class StandingEnv(MujocoEnv, EzPickle):
         w_pos, w_vel, w_posture, w_ctrl = self._weights
         terms = {
             "reward_healthy": self._healthy_reward,
-            "reward_com_position": -w_pos * float(np.sum((state["com"] - self.home_com) ** 2)),
-            "reward_com_velocity": -w_vel * float(np.sum(state["com_vel"] ** 2)),
-            "reward_posture": -w_posture * float(np.sum(self.data.qpos[self._joint_qpos] ** 2)),
-            "reward_ctrl": -w_ctrl * float(np.sum(action**2)),
+            "reward_com_position": -w_pos * _sq(state["com"] - self.home_com),
+            "reward_com_velocity": -w_vel * _sq(state["com_vel"]),
+            "reward_posture": -w_posture * _sq(self.data.qpos[self._joint_qpos]),
+            "reward_ctrl": -w_ctrl * _sq(action),
         }
         return sum(terms.values()), terms
 
@@ -394,17 +399,15 @@ class StandingEnv(MujocoEnv, EzPickle):
         }
 
     # --- postures -------------------------------------------------------------------------------
-    @property
-    def home_com(self) -> np.ndarray:
+    def _home_com_of_model(self) -> np.ndarray:
         """COM (x, z) of the home posture."""
-        if not hasattr(self, "_home_com"):
-            data = mujoco.MjData(self.model)
-            stand(self.model, data)
-            self._home_com = data.subtree_com[self._root][[0, 2]].copy()
-        return self._home_com
+        data = mujoco.MjData(self.model)
+        self._pose(data, {})
+        return data.subtree_com[self._root][[0, 2]].copy()
 
-    def _pose(self, joints: dict[str, float]) -> None:
-        stand(self.model, self.data, joints)
+    def _pose(self, data: mujoco.MjData, joints: dict[str, float]) -> None:
+        """Put ``data`` in the posture with these joint angles, foot flat at home."""
+        stand(self.model, data, joints)
 
     def _clip_to_range(self, joints: dict[str, float]) -> dict[str, float]:
         out = {}
@@ -431,6 +434,11 @@ class StandingEnv(MujocoEnv, EzPickle):
         u[m.joint("rootx").dofadr[0]] = hip[2] - ankle[2]
         u[m.joint("rootz").dofadr[0]] = -(hip[0] - ankle[0])
         return u
+
+
+def _sq(vector: np.ndarray) -> float:
+    """Squared Euclidean norm as a float."""
+    return float(vector @ vector)
 
 
 def _geom_id(model: mujoco.MjModel, name: str) -> int:
@@ -482,12 +490,17 @@ class LIPStandEnv(StandingEnv):
     DEFAULT_FALL_HEIGHT = 0.9
     DEFAULT_PUSH_BODY = "com"
 
-    def _pose(self, joints: dict[str, float]) -> None:
-        self.data.qpos[:] = self.model.qpos0
-        self.data.qvel[:] = 0.0
+    def _setup_indices(self, push_body: str) -> None:
+        self.lip_height = custom_numeric(self.model, "lip_y0")
+        self.mu = custom_numeric(self.model, "friction_mu")
+        super()._setup_indices(push_body)
+
+    def _pose(self, data: mujoco.MjData, joints: dict[str, float]) -> None:
+        data.qpos[:] = self.model.qpos0
+        data.qvel[:] = 0.0
         for name, value in joints.items():
-            self.data.qpos[self.model.joint(name).qposadr[0]] = value
-        mujoco.mj_forward(self.model, self.data)
+            data.qpos[self.model.joint(name).qposadr[0]] = value
+        mujoco.mj_forward(self.model, data)
 
     def _measure(self) -> dict:
         m, d = self.model, self.data
@@ -517,18 +530,10 @@ class LIPStandEnv(StandingEnv):
             return "stance change: friction exceeded (the foot slides)"
         return None
 
-    @property
-    def mu(self) -> float:
-        return custom_numeric(self.model, "friction_mu")
-
     def _kick_direction(self) -> np.ndarray:
         u = np.zeros(self.model.nv)
         u[self.model.joint("lip_x").dofadr[0]] = 1.0
         return u
-
-    @property
-    def lip_height(self) -> float:
-        return custom_numeric(self.model, "lip_y0")
 
 
 for _cls in (SegmentedFootStandEnv, FlatFootStandEnv, LIPStandEnv):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -10,17 +12,25 @@ ROOT_JOINTS = {"rootx", "rootz", "rooty", "footx", "footz", "footy"}
 
 def pitch(xmat: np.ndarray) -> float:
     """MuJoCo pitch (rotation about +y) of a body from its 3x3 (or flat 9) orientation matrix."""
-    m = np.asarray(xmat).reshape(3, 3)
-    return float(np.arctan2(m[0, 2], m[0, 0]))
+    m = np.asarray(xmat).ravel()
+    return math.atan2(m[2], m[0])
 
 
-def foot_angles(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[float, float]:
-    """The paper's global foot and toe angles (rad, positive = nose up), from ``data.xmat``.
-
-    Models without a toe link (the LIP) report the foot angle for both.
-    """
+def foot_bodies(model: mujoco.MjModel) -> tuple[int, int]:
+    """Body ids of the foot and of the toe link (the foot again where there is none)."""
     foot = model.body("foot").id if _has_body(model, "foot") else model.body("lip_foot").id
     toe = model.body("toe").id if _has_body(model, "toe") else foot
+    return foot, toe
+
+
+def foot_angles(
+    model: mujoco.MjModel, data: mujoco.MjData, bodies: tuple[int, int] | None = None
+) -> tuple[float, float]:
+    """The paper's global foot and toe angles (rad, positive = nose up), from ``data.xmat``.
+
+    ``bodies`` (from :func:`foot_bodies`) saves the name look-ups on a hot path.
+    """
+    foot, toe = bodies or foot_bodies(model)
     return -pitch(data.xmat[foot]), -pitch(data.xmat[toe])
 
 

@@ -150,7 +150,6 @@ def test_push_pulse_delivers_its_impulse(env_id):
     for _ in range(20):
         _, _, _, _, info = env.step(np.zeros(env.action_space.shape))
     expected = 120.0 * 0.1 / env.mass
-    assert info["com_vel"][0] == pytest.approx(expected, rel=0.05)
     assert info["com_vel"][0] == pytest.approx(expected, rel=1e-4)  # up to integration error
 
 
