@@ -30,7 +30,8 @@ def add_parser(subparsers) -> None:
         metavar="NM",
         help="swing torque limits (default 150 to 950 N m in steps of 50)",
     )
-    sweep.add_argument("--push-tol", type=float, default=1.0, help="bisection tolerance, %% bw")
+    sweep.add_argument("--push-step", type=float, default=20.0, help="push grid step, %% bw")
+    sweep.add_argument("--push-tol", type=float, default=1.0, help="refinement tolerance, %% bw")
     sweep.add_argument("--speed-tol", type=float, default=0.02, help="bisection tolerance, m/s")
     sweep.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     sweep.add_argument("--plot", metavar="PNG", help="save a Fig. 5B-style plot")
@@ -77,11 +78,17 @@ def _push_sweep(args: argparse.Namespace) -> int:
 
     for t in args.torques:
         _positive("--torques", t)
+    _positive("--push-step", args.push_step)
     _positive("--push-tol", args.push_tol)
     _positive("--speed-tol", args.speed_tol)
     _positive("--workers", args.workers)
     rows = push_sweep(
-        args.torques, args.push_tol, args.speed_tol, workers=args.workers, progress=not args.json
+        args.torques,
+        args.push_step,
+        args.push_tol,
+        args.speed_tol,
+        workers=args.workers,
+        progress=not args.json,
     )
     if args.plot:
         plot_push_sweep(rows, args.plot)

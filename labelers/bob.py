@@ -44,7 +44,25 @@ class BobConfig:
             raise ValueError(f"unknown model {self.model!r}; choose lip, flat or segmented")
 
 
-DEFAULT_INTERVALS = {"lip": 300, "flat": 30, "segmented": 30}
+#: transcription of each model (see docs/labeler.md): the LIP on a fine uniform mesh; the whole
+#: body on a mesh packed towards t = 0 with path constraints also at two interior points per
+#: interval and acceleration regularisation 1e-4. The flat foot converges fastest with IPOPT's
+#: limited-memory Hessian, the segmented foot's tanh switches need the exact one.
+_WHOLE_BODY = {
+    "n_intervals": 40,
+    "interior_points": 2,
+    "mesh_power": 2.0,
+    "regularization": 1e-4,
+    "tol": 1e-6,
+    "max_iter": 400,  # successful solves take 20-380 iterations; beyond the BoB IPOPT wanders
+    "expand": True,
+}
+TRANSCRIPTION = {
+    "lip": {"n_intervals": 300},
+    "flat": {**_WHOLE_BODY, "ipopt": {"ipopt.hessian_approximation": "limited-memory"}},
+    "segmented": _WHOLE_BODY,
+}
+DEFAULT_INTERVALS = {k: v["n_intervals"] for k, v in TRANSCRIPTION.items()}
 DEFAULT_RANGE = {"lip": (-1.3, 1.3), "flat": (-0.6, 0.6), "segmented": (-0.6, 0.6)}
 
 
@@ -74,7 +92,7 @@ def chains(cfg: BobConfig, home_x: float) -> list[tuple[str, list[float]]]:
     return [c for c in out if c[1]]
 
 
-def _row(cfg: BobConfig, x: float, direction: str, res, n: int, horizon: float) -> dict:  # noqa: ANN001
+def _row(cfg: BobConfig, x: float, direction: str, res, tr: Transcription) -> dict:  # noqa: ANN001
     return {
         "model": cfg.model,
         "x": float(x),
@@ -86,8 +104,9 @@ def _row(cfg: BobConfig, x: float, direction: str, res, n: int, horizon: float) 
         "iterations": int(res.iterations),
         "violation": float(res.violation),
         "worst_constraint": res.worst,
-        "n_intervals": int(n),
-        "horizon": float(horizon),
+        "n_intervals": int(tr.n),
+        "horizon": float(tr.problem.horizon),
+        "mesh_power": float(tr.mesh_power),
         "model_hash": model_hash(cfg.model),
         "version": ds.package_version(),
     }
@@ -99,9 +118,10 @@ def run_chain(
     """Solve one chain in this process; write each finished point as a part file."""
     problem = make_problem(cfg.model)
     n = cfg.n_intervals or DEFAULT_INTERVALS[cfg.model]
-    tr = Transcription(problem, n_intervals=n)
+    tr = Transcription(problem, **{**TRANSCRIPTION[cfg.model], "n_intervals": n})
     rows: list[dict] = []
     w_prev: np.ndarray | None = None
+    lam_prev: tuple[np.ndarray, np.ndarray] | None = None
     misses = 0
     for x in xs:
         k = (cfg.model, round(x, 4), round(cfg.y, 4), direction)
@@ -110,17 +130,17 @@ def run_chain(
             rows.append(row)
             misses = 0 if row["status"] == "ok" else misses + 1
             if row["status"] == "ok" and w is not None:
-                w_prev = np.asarray(w)
+                w_prev, lam_prev = np.asarray(w), None
             if misses >= cfg.stop_after:
                 break
             continue
-        res = tr.solve(x, cfg.y, direction, w_prev)
+        res = tr.solve(x, cfg.y, direction, w_prev, lam_prev)
         if res.status != "ok" and w_prev is not None:
             cold = tr.solve(x, cfg.y, direction, None)
             cold.solve_s += res.solve_s
             cold.iterations += res.iterations
             res = cold
-        row = _row(cfg, x, direction, res, n, problem.horizon)
+        row = _row(cfg, x, direction, res, tr)
         rows.append(row)
         if out is not None:
             traj = {
@@ -133,7 +153,7 @@ def run_chain(
             }
             ds.write_part(Path(out), row, traj)
         if res.status == "ok":
-            w_prev, misses = res.w, 0
+            w_prev, lam_prev, misses = res.w, res.multipliers, 0
         else:
             misses += 1
             if misses >= cfg.stop_after:
@@ -159,7 +179,10 @@ def run_bob(
         done = {ds.key(r): (r, tmap.get(ds.key(r))) for r in rows}
     # resumed rows only count if they belong to this mesh
     n = cfg.n_intervals or DEFAULT_INTERVALS[cfg.model]
-    done = {k: v for k, v in done.items() if v[0]["n_intervals"] == n}
+    power = TRANSCRIPTION[cfg.model].get("mesh_power", 1.0)
+    done = {
+        k: v for k, v in done.items() if v[0]["n_intervals"] == n and v[0]["mesh_power"] == power
+    }
     home = make_problem(cfg.model).home_x() if cfg.model != "lip" else 0.0
     jobs = chains(cfg, _grid_anchor(cfg, home))
     all_rows: list[dict] = []

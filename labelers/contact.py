@@ -31,9 +31,9 @@ import numpy as np
 from bobgym.models import custom_numeric
 from bobgym.models.contact_modes import FOOT_FLAT, TOE_FLAT
 
-DELTA = 0.003  # rad, stiffness of the tanh steps
+DELTA = 0.005  # rad, stiffness of the tanh steps
 EPS = 0.01  # m, paper's relaxation of the upper bound in modes 4 and 7
-BORDER_MARGIN = 0.012  # rad: (fl + eps) exp(-2 * 0.012 / 0.003) < 1 mm
+BORDER_MARGIN = 0.014  # rad: (fl + eps) exp(-2 * 0.014 / 0.005) < 1 mm
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,7 @@ ROW_SCHEMA = pa.schema(
         ("worst_constraint", pa.string()),
         ("n_intervals", pa.int64()),
         ("horizon", pa.float64()),
+        ("mesh_power", pa.float64()),  # knot times t_k = horizon (k / n_intervals) ** mesh_power
         ("model_hash", pa.string()),
         ("version", pa.string()),
     ]

@@ -92,9 +92,9 @@ class LipProblem(BobProblem):
     def q_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array([-np.inf]), np.array([np.inf])
 
-    def guess(self, x: float, y: float, n: int) -> np.ndarray:
+    def guess(self, x: float, y: float, times: np.ndarray) -> np.ndarray:
         """Exponential approach from x to the nearest foot point, at LIP speed."""
-        t = np.linspace(0.0, 3.0, n + 1)
+        t = np.asarray(times)
         lo, hi = flat_limits(self.foot)
         target = float(np.clip(x, lo, hi))
         w = self.params.omega

@@ -1,8 +1,8 @@
 """Direct transcription of one Boundary-of-Balance point (one extreme initial COM velocity).
 
 Decision variables: generalized positions ``q``, velocities ``qd`` and accelerations ``qdd`` at
-``N + 1`` uniform knots on ``[0, T]``. Between knots the acceleration is linear, so ``q(t)`` is a
-C2 cubic spline and the knot equations
+``N + 1`` knots on ``[0, T]`` (interval ``h``). Between knots the acceleration is linear, so
+``q(t)`` is a C2 cubic spline and the knot equations
 
     qd[k+1] = qd[k] + h (qdd[k] + qdd[k+1]) / 2
     q[k+1]  = q[k] + h qd[k] + h^2 (2 qdd[k] + qdd[k+1]) / 6
@@ -24,19 +24,39 @@ import casadi as ca
 import numpy as np
 
 DIRECTIONS = {"max": 1.0, "min": -1.0}
+JOINT_RANGE_TOL = 1e-4  # rad, re-check tolerance on the joint ranges between knots
+JOINT_RANGE_MARGIN = 5e-4  # rad, the NLP keeps the knots this far inside the joint ranges
+#: IPOPT options of a warm start from a neighbouring solution and its multipliers
+WARM_START = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.mu_init": 1e-4,
+    "ipopt.warm_start_bound_push": 1e-6,
+    "ipopt.warm_start_bound_frac": 1e-6,
+    "ipopt.warm_start_slack_bound_push": 1e-6,
+    "ipopt.warm_start_slack_bound_frac": 1e-6,
+    "ipopt.warm_start_mult_bound_push": 1e-6,
+}
 
 
 @dataclass
 class Constraints:
-    """Stacked CasADi constraint expressions with bounds (and re-check tolerances)."""
+    """Stacked CasADi constraint expressions with bounds, re-check tolerances and NLP margins.
+
+    The NLP imposes ``lb + margin <= e <= ub - margin`` (a margin keeps the knot solution clear of
+    a limit that the spline could cross between knots); the re-check tests ``lb <= e <= ub`` to
+    within ``tol``.
+    """
 
     expr: list[ca.SX] = field(default_factory=list)
     lb: list[float] = field(default_factory=list)
     ub: list[float] = field(default_factory=list)
     tol: list[float] = field(default_factory=list)
+    margin: list[float] = field(default_factory=list)
     names: list[str] = field(default_factory=list)
 
-    def add(self, name: str, e: ca.SX, lb: float, ub: float, tol: float = 1e-6) -> None:
+    def add(
+        self, name: str, e: ca.SX, lb: float, ub: float, tol: float = 1e-6, margin: float = 0.0
+    ) -> None:
         """Append a scalar (or vector, same bounds) constraint ``lb <= e <= ub``."""
         e = ca.vec(ca.SX(e))
         n = e.shape[0]
@@ -44,10 +64,16 @@ class Constraints:
         self.lb += [lb] * n
         self.ub += [ub] * n
         self.tol += [tol] * n
+        self.margin += [margin] * n
         self.names += [name] * n
 
     def stacked(self) -> ca.SX:
         return ca.vertcat(*self.expr) if self.expr else ca.SX(0, 1)
+
+    def nlp_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds the NLP imposes: tightened by the margins."""
+        m = np.array(self.margin)
+        return np.array(self.lb) + m, np.array(self.ub) - m
 
 
 class BobProblem(ABC):
@@ -78,8 +104,12 @@ class BobProblem(ABC):
         """Simple bounds on ``q`` (joint ranges; +-inf for the floating base)."""
 
     @abstractmethod
-    def guess(self, x: float, y: float, n: int) -> np.ndarray:
-        """Initial guess of the decision vector (``3 nv (n + 1)``) for a start at COM ``(x, y)``."""
+    def guess(self, x: float, y: float, times: np.ndarray) -> np.ndarray:
+        """Initial guess of the decision vector (knot ``q, qd, qdd`` at ``times``)."""
+
+    def pinned_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Tighter ``q`` bounds for the first stage of a cold start (None: single stage)."""
+        return None
 
     @abstractmethod
     def home_x(self) -> float:
@@ -98,10 +128,15 @@ class PointResult:
     violation: float  # re-check: max violation / tolerance (<= 1 passes)
     worst: str  # name of the worst re-checked constraint
     w: np.ndarray  # decision vector (for warm starts and the trajectory file)
+    multipliers: tuple[np.ndarray, np.ndarray] | None = None  # (lam_x, lam_g) for warm starts
 
 
 class Transcription:
-    """The NLP of one BoB point, built once per problem and mesh, solved for many points."""
+    """The NLP of one BoB point, built once per problem and mesh, solved for many points.
+
+    Knot times are ``t_k = T (k / N) ** mesh_power``: a power above 1 packs knots into the first
+    part of the horizon, where the extreme initial velocity is arrested.
+    """
 
     def __init__(
         self,
@@ -111,170 +146,219 @@ class Transcription:
         max_iter: int = 1000,
         regularization: float = 1e-6,
         interior_points: int = 0,
+        mesh_power: float = 1.0,
+        tol: float = 1e-8,
+        expand: bool = False,
+        ipopt: dict | None = None,
     ) -> None:
+        if n_intervals < 2 or mesh_power < 1.0 or interior_points < 0:
+            raise ValueError("need n_intervals >= 2, mesh_power >= 1 and interior_points >= 0")
         self.problem = problem
         self.n = n_intervals
-        self.h = problem.horizon / n_intervals
+        self.mesh_power = mesh_power
+        self.t = knot_times(problem.horizon, n_intervals, mesh_power)
+        self.h = np.diff(self.t)
         self.substeps = recheck_substeps
         nv = problem.nv
         q, qd, qdd = ca.SX.sym("q", nv), ca.SX.sym("qd", nv), ca.SX.sym("qdd", nv)
         pc = problem.path(q, qd, qdd)
-        self._path = ca.Function("path", [q, qd, qdd], [pc.stacked()])
+        # common-subexpression elimination shrinks the model expressions (and their Hessians) ~7x
+        self._path = ca.Function("path", [q, qd, qdd], [ca.cse(pc.stacked())])
         self.path_lb = np.array(pc.lb)
         self.path_ub = np.array(pc.ub)
         self.path_tol = np.array(pc.tol)
+        path_nlp_lb, path_nlp_ub = pc.nlp_bounds()
         self.path_names = pc.names
-        self._com = ca.Function("com", [q, qd], [problem.com_state(q, qd)])
-
-        n1 = self.n + 1
-        w = ca.SX.sym("w", 3 * nv * n1)
-        mat = ca.reshape(w, 3 * nv, n1)
-        qs, qds, qdds = mat[:nv, :], mat[nv : 2 * nv, :], mat[2 * nv :, :]
-        par = ca.SX.sym("par", 4)  # x, y, lean sign, direction (+1 max, -1 min)
-        g, lbg, ubg = [], [], []
-        h = self.h
-        for k in range(self.n):
-            g.append(qds[:, k + 1] - qds[:, k] - h * (qdds[:, k] + qdds[:, k + 1]) / 2)
-            g.append(
-                qs[:, k + 1]
-                - qs[:, k]
-                - h * qds[:, k]
-                - h**2 * (2 * qdds[:, k] + qdds[:, k + 1]) / 6
-            )
-            lbg += [0.0] * 2 * nv
-            ubg += [0.0] * 2 * nv
-        path_all = self._path.map(n1)(qs, qds, qdds)
-        g.append(ca.vec(path_all))
-        lbg += list(np.tile(self.path_lb, n1))
-        ubg += list(np.tile(self.path_ub, n1))
-        # optionally also at interior points of every interval (spline evaluated exactly)
-        for j in range(1, interior_points + 1):
-            tau = h * j / (interior_points + 1)
-            a0, a1 = qdds[:, :-1], qdds[:, 1:]
-            da = (a1 - a0) / h
-            qi = qs[:, :-1] + qds[:, :-1] * tau + a0 * tau**2 / 2 + da * tau**3 / 6
-            vi = qds[:, :-1] + a0 * tau + da * tau**2 / 2
-            ai = a0 + da * tau
-            g.append(ca.vec(self._path.map(self.n)(qi, vi, ai)))
-            lbg += list(np.tile(self.path_lb, self.n))
-            ubg += list(np.tile(self.path_ub, self.n))
+        self._com = ca.Function("com", [q, qd], [ca.cse(problem.com_state(q, qd))])
         pin = ca.SX.sym("pin", 3)
         ic = problem.initial(q, qd, qdd, pin)
         fc = problem.final(q, qd, qdd)
-        self._ic = ca.Function("ic", [q, qd, qdd, pin], [ic.stacked()])
-        self._fc = ca.Function("fc", [q, qd, qdd], [fc.stacked()])
+        self._ic = ca.Function("ic", [q, qd, qdd, pin], [ca.cse(ic.stacked())])
+        self._fc = ca.Function("fc", [q, qd, qdd], [ca.cse(fc.stacked())])
         self.ic_lb, self.ic_ub, self.ic_tol = np.array(ic.lb), np.array(ic.ub), np.array(ic.tol)
         self.fc_lb, self.fc_ub, self.fc_tol = np.array(fc.lb), np.array(fc.ub), np.array(fc.tol)
+        lbq, ubq = problem.q_bounds()
+        lbq_nlp, ubq_nlp = lbq + JOINT_RANGE_MARGIN, ubq - JOINT_RANGE_MARGIN
+
+        # The NLP is an MX graph of calls to the SX functions above, mapped over the knots: it
+        # builds in well under a second whatever the model size (``expand`` inlines it as SX,
+        # which evaluates faster for small models).
+        n1 = self.n + 1
+        w = ca.MX.sym("w", 3 * nv * n1)
+        mat = ca.reshape(w, 3 * nv, n1)
+        qs, qds, qdds = mat[:nv, :], mat[nv : 2 * nv, :], mat[2 * nv :, :]
+        par = ca.MX.sym("par", 4)  # x, y, lean sign, direction (+1 max, -1 min)
+        h = ca.repmat(ca.DM(self.h).T, nv, 1)
+        a0, a1 = qdds[:, :-1], qdds[:, 1:]
+        g = [
+            ca.vec(qds[:, 1:] - qds[:, :-1] - h * (a0 + a1) / 2),
+            ca.vec(qs[:, 1:] - qs[:, :-1] - h * qds[:, :-1] - h**2 * (2 * a0 + a1) / 6),
+        ]
+        lbg = [0.0] * 2 * nv * self.n
+        ubg = [0.0] * 2 * nv * self.n
+        g.append(ca.vec(self._path.map(n1)(qs, qds, qdds)))
+        lbg += list(np.tile(path_nlp_lb, n1))
+        ubg += list(np.tile(path_nlp_ub, n1))
+        # optionally also at interior points of every interval (the spline evaluated exactly)
+        limited = np.flatnonzero(np.isfinite(lbq) | np.isfinite(ubq))
+        for j in range(1, interior_points + 1):
+            qi, vi, ai = _spline_at(qs[:, :-1], qds[:, :-1], a0, a1, h, j / (interior_points + 1))
+            g.append(ca.vec(self._path.map(self.n)(qi, vi, ai)))
+            lbg += list(np.tile(path_nlp_lb, self.n))
+            ubg += list(np.tile(path_nlp_ub, self.n))
+            g.append(ca.vec(qi[limited, :]))
+            lbg += list(np.tile(lbq_nlp[limited], self.n))
+            ubg += list(np.tile(ubq_nlp[limited], self.n))
         g.append(self._ic(qs[:, 0], qds[:, 0], qdds[:, 0], par[:3]))
         g.append(self._fc(qs[:, -1], qds[:, -1], qdds[:, -1]))
         lbg += ic.lb + fc.lb
         ubg += ic.ub + fc.ub
-        v0 = problem.com_state(qs[:, 0], qds[:, 0])[2]
-        reg = regularization * h * ca.sumsqr(qdds)
+        v0 = self._com(qs[:, 0], qds[:, 0])[2]
+        reg = regularization * ca.sum2(ca.sum1(qdds[:, :-1] ** 2) * ca.DM(self.h).T)
         objective = -par[3] * v0 + reg
         self._v0 = ca.Function("v0", [w], [v0])
-        lbq, ubq = problem.q_bounds()
         inf = np.full(nv, np.inf)
-        self.lbw = np.tile(np.concatenate([lbq, -inf, -inf]), n1)
-        self.ubw = np.tile(np.concatenate([ubq, inf, inf]), n1)
+        self.lbw = np.tile(np.concatenate([lbq_nlp, -inf, -inf]), n1)
+        self.ubw = np.tile(np.concatenate([ubq_nlp, inf, inf]), n1)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         nlp = {"x": w, "p": par, "f": objective, "g": ca.vertcat(*g)}
         opts = {
-            "ipopt.print_level": 0,
+            "expand": expand,
             "print_time": False,
+            "ipopt.print_level": 0,
             "ipopt.max_iter": max_iter,
-            "ipopt.tol": 1e-8,
+            "ipopt.tol": tol,
             "ipopt.sb": "yes",
+            **(ipopt or {}),
         }
         self.solver = ca.nlpsol("bob", "ipopt", nlp, opts)
+        self._warm_args = (nlp, {**opts, **WARM_START})
+        self._warm: ca.Function | None = None
 
     # ------------------------------------------------------------------ helpers
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Split a decision vector into ``(q, qd, qdd)`` arrays of shape ``(N + 1, nv)``."""
-        nv = self.problem.nv
-        mat = np.asarray(w, dtype=float).reshape(self.n + 1, 3 * nv)
-        return mat[:, :nv], mat[:, nv : 2 * nv], mat[:, 2 * nv :]
+        return unpack(w, self.problem.nv)
 
     def times(self) -> np.ndarray:
-        return np.linspace(0.0, self.problem.horizon, self.n + 1)
+        """Knot times (s)."""
+        return self.t.copy()
 
     def spline(self, w: np.ndarray, substeps: int) -> tuple[np.ndarray, ...]:
-        """Re-integrate the spline from ``q[0], qd[0]`` and the accelerations on a finer grid.
+        """The solution's spline on a grid ``substeps`` times finer than the mesh (see
+        :func:`spline`)."""
+        return spline(self.t, w, self.problem.nv, substeps)
 
-        Returns ``(t, q, qd, qdd)`` at ``N * substeps + 1`` times; the positions are integrated
-        afresh (not read from the knots), so a knot-equation residual shows up as a difference.
-        """
-        q, qd, qdd = self.unpack(w)
-        h = self.h
-        ts, qs, qds, qdds = [], [], [], []
-        qk, vk = q[0].copy(), qd[0].copy()
-        for k in range(self.n):
-            a0, a1 = qdd[k], qdd[k + 1]
-            da = (a1 - a0) / h
-            for j in range(substeps):
-                tau = h * j / substeps
-                ts.append(k * h + tau)
-                qdds.append(a0 + da * tau)
-                qds.append(vk + a0 * tau + da * tau**2 / 2)
-                qs.append(qk + vk * tau + a0 * tau**2 / 2 + da * tau**3 / 6)
-            qk = qk + vk * h + a0 * h**2 / 2 + da * h**3 / 6
-            vk = vk + a0 * h + da * h**2 / 2
-        ts.append(self.problem.horizon)
-        qs.append(qk)
-        qds.append(vk)
-        qdds.append(qdd[-1])
-        return np.array(ts), np.array(qs), np.array(qds), np.array(qdds)
-
-    def recheck(self, w: np.ndarray, par: np.ndarray) -> tuple[float, str]:
+    def violations(self, w: np.ndarray, par: np.ndarray) -> dict[str, float]:
         """Independent check of a solution on a grid ``substeps`` times finer than the mesh.
 
-        Every path constraint is evaluated between the knots; initial and final constraints are
-        evaluated on the re-integrated spline. Returns the largest violation divided by its
-        tolerance (the point passes when this is <= 1) and the name of that constraint.
+        Every path constraint and the joint ranges are evaluated between the knots, initial and
+        final constraints on the re-integrated spline. Returns, per constraint name, the largest
+        violation divided by its tolerance (<= 1 passes).
         """
         _, q, qd, qdd = self.spline(w, self.substeps)
-        vals = np.array(self._path.map(q.shape[0])(q.T, qd.T, qdd.T))  # (ncon, ntimes)
-        lb, ub, tol = self.path_lb[:, None], self.path_ub[:, None], self.path_tol[:, None]
-        viol = np.maximum(lb - vals, vals - ub) / tol
-        worst = float(np.max(viol)) if viol.size else 0.0
-        name = self.path_names[int(np.argmax(np.max(viol, axis=1)))] if viol.size else ""
-        lbq, ubq = self.problem.q_bounds()
-        qv = np.max(np.maximum(lbq - q, q - ubq) / 1e-4)
-        if qv > worst:
-            worst, name = float(qv), "joint range"
-        for fun, args, lo, hi, tl, nm in (
-            (
-                self._ic,
-                (q[0], qd[0], qdd[0], par[:3]),
-                self.ic_lb,
-                self.ic_ub,
-                self.ic_tol,
-                "initial",
-            ),
-            (self._fc, (q[-1], qd[-1], qdd[-1]), self.fc_lb, self.fc_ub, self.fc_tol, "final"),
-        ):
-            if lo.size:
-                v = np.array(fun(*args)).ravel()
-                r = float(np.max(np.maximum(lo - v, v - hi) / tl))
-                if r > worst:
-                    worst, name = r, nm
-        return worst, name
+        out: dict[str, float] = {}
 
-    def solve(self, x: float, y: float, direction: str, w0: np.ndarray | None) -> PointResult:
-        """Extreme initial COM x-velocity (``direction`` 'max' or 'min') from COM ``(x, y)``."""
+        def record(names: list[str], vals: np.ndarray, lo, hi, tol) -> None:  # noqa: ANN001
+            ratio = np.max(np.maximum(lo - vals, vals - hi) / tol, axis=1)
+            for name, r in zip(names, ratio):
+                out[name] = max(out.get(name, -np.inf), float(r))
+
+        vals = np.array(self._path.map(q.shape[0])(q.T, qd.T, qdd.T))  # (ncon, ntimes)
+        record(
+            self.path_names,
+            vals,
+            self.path_lb[:, None],
+            self.path_ub[:, None],
+            self.path_tol[:, None],
+        )
+        lbq, ubq = self.problem.q_bounds()
+        limited = np.isfinite(lbq) | np.isfinite(ubq)
+        if limited.any():
+            beyond = np.maximum(lbq - q, q - ubq)[:, limited]
+            record(["joint range"], np.max(beyond, axis=1)[None, :], -np.inf, 0.0, JOINT_RANGE_TOL)
+        ic = np.array(self._ic(q[0], qd[0], qdd[0], par[:3]))
+        fc = np.array(self._fc(q[-1], qd[-1], qdd[-1]))
+        record(
+            ["initial"] * ic.shape[0],
+            ic,
+            self.ic_lb[:, None],
+            self.ic_ub[:, None],
+            self.ic_tol[:, None],
+        )
+        record(
+            ["final"] * fc.shape[0],
+            fc,
+            self.fc_lb[:, None],
+            self.fc_ub[:, None],
+            self.fc_tol[:, None],
+        )
+        return out
+
+    def recheck(self, w: np.ndarray, par: np.ndarray) -> tuple[float, str]:
+        """Worst re-checked violation ratio (<= 1 passes) and the constraint it belongs to."""
+        v = self.violations(w, par)
+        name = max(v, key=v.get)
+        return v[name], name
+
+    def solve(
+        self,
+        x: float,
+        y: float,
+        direction: str,
+        w0: np.ndarray | None,
+        multipliers: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> PointResult:
+        """Extreme initial COM x-velocity (``direction`` 'max' or 'min') from COM ``(x, y)``.
+
+        ``w0`` warm-starts the primal variables (default: the problem's guess); with
+        ``multipliers`` too, IPOPT warm-starts from them (a neighbour's solution).
+        """
         if direction not in DIRECTIONS:
             raise ValueError(f"direction must be 'max' or 'min', not {direction!r}")
         lean = 1.0 if x >= self.problem.home_x() else -1.0
         par = np.array([x, y, lean, DIRECTIONS[direction]])
         if w0 is None:
-            w0 = self.problem.guess(x, y, self.n)
+            w0 = self.problem.guess(x, y, self.t)
+            pinned = self.problem.pinned_bounds()
+            if pinned is not None:  # two-stage cold start: a restricted problem first
+                first = self._run(self.solver, par, w0, None, self._bounds(*pinned))
+                second = self._run(self._warm_solver(), par, first[0], first[1], None)
+                w, lam, ret = second[:3]
+                dt, iters = first[3] + second[3], first[4] + second[4]
+                return self._result(par, w, lam, ret, dt, iters)
+        solver = self.solver if multipliers is None else self._warm_solver()
+        w, lam, ret, dt, iters = self._run(solver, par, w0, multipliers, None)
+        return self._result(par, w, lam, ret, dt, iters)
+
+    def _warm_solver(self) -> ca.Function:
+        if self._warm is None:
+            self._warm = ca.nlpsol("bob_warm", "ipopt", *self._warm_args)
+        return self._warm
+
+    def _bounds(self, lbq: np.ndarray, ubq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Decision-vector bounds with the given ``q`` bounds at every knot."""
+        inf = np.full(self.problem.nv, np.inf)
+        n1 = self.n + 1
+        return (
+            np.tile(np.concatenate([lbq, -inf, -inf]), n1),
+            np.tile(np.concatenate([ubq, inf, inf]), n1),
+        )
+
+    def _run(self, solver, par, w0, multipliers, bounds) -> tuple:  # noqa: ANN001
+        lbw, ubw = bounds if bounds is not None else (self.lbw, self.ubw)
+        args = dict(x0=w0, p=par, lbx=lbw, ubx=ubw, lbg=self.lbg, ubg=self.ubg)
+        if multipliers is not None:
+            args.update(lam_x0=multipliers[0], lam_g0=multipliers[1])
         t0 = time.perf_counter()
-        sol = self.solver(x0=w0, p=par, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
+        sol = solver(**args)
         dt = time.perf_counter() - t0
-        stats = self.solver.stats()
-        ret = stats.get("return_status", "unknown")
-        iters = int(stats.get("iter_count", -1))
+        stats = solver.stats()
         w = np.array(sol["x"]).ravel()
+        lam = (np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel())
+        return w, lam, stats.get("return_status", "unknown"), dt, int(stats.get("iter_count", -1))
+
+    def _result(self, par, w, lam, ret, dt, iters) -> PointResult:  # noqa: ANN001
         v = float(self._v0(w))
         viol, worst = self.recheck(w, par)
         if ret == "Solve_Succeeded":
@@ -285,4 +369,52 @@ class Transcription:
             status = "max_iter"
         else:
             status = f"failed:{ret}"
-        return PointResult(status, v if status == "ok" else None, v, dt, iters, viol, worst, w)
+        value = v if status == "ok" else None
+        return PointResult(status, value, v, dt, iters, viol, worst, w, lam)
+
+
+def knot_times(horizon: float, n_intervals: int, mesh_power: float = 1.0) -> np.ndarray:
+    """Knot times ``t_k = horizon (k / N) ** mesh_power``."""
+    return horizon * np.linspace(0.0, 1.0, n_intervals + 1) ** mesh_power
+
+
+def unpack(w: np.ndarray, nv: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Split a decision vector into knot ``(q, qd, qdd)`` arrays of shape ``(N + 1, nv)``."""
+    mat = np.asarray(w, dtype=float).reshape(-1, 3 * nv)
+    return mat[:, :nv], mat[:, nv : 2 * nv], mat[:, 2 * nv :]
+
+
+def spline(times: np.ndarray, w: np.ndarray, nv: int, substeps: int) -> tuple[np.ndarray, ...]:
+    """Re-integrate a solution's spline from ``q[0], qd[0]`` and its knot accelerations.
+
+    Returns ``(t, q, qd, qdd)`` at ``N * substeps + 1`` times; the positions are integrated
+    afresh (not read from the knots), so a knot-equation residual shows up as a difference.
+    """
+    q, qd, qdd = unpack(w, nv)
+    h = np.diff(times)
+    ts, qs, qds, qdds = [], [], [], []
+    qk, vk = q[0].copy(), qd[0].copy()
+    for k in range(len(h)):
+        for j in range(substeps):
+            out = _spline_at(qk, vk, qdd[k], qdd[k + 1], h[k], j / substeps)
+            ts.append(times[k] + h[k] * j / substeps)
+            qs.append(out[0])
+            qds.append(out[1])
+            qdds.append(out[2])
+        qk, vk, _ = _spline_at(qk, vk, qdd[k], qdd[k + 1], h[k], 1.0)
+    ts.append(times[-1])
+    qs.append(qk)
+    qds.append(vk)
+    qdds.append(qdd[-1])
+    return np.array(ts), np.array(qs), np.array(qds), np.array(qdds)
+
+
+def _spline_at(q, qd, a0, a1, h, frac):  # noqa: ANN001, ANN202 - numpy or CasADi alike
+    """Position, velocity and acceleration at ``frac`` of an interval of linear acceleration."""
+    tau = h * frac
+    da = (a1 - a0) / h
+    return (
+        q + qd * tau + a0 * tau**2 / 2 + da * tau**3 / 6,
+        qd + a0 * tau + da * tau**2 / 2,
+        a0 + da * tau,
+    )

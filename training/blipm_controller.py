@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from bobgym.envs.blipm import BLIPMParams
+from bobgym.envs.blipm import TOUCHDOWN_ANGLE_TOLERANCE, BLIPMParams
 
 
 def required_energy_change(
@@ -96,12 +96,27 @@ def double_support_length(params: BLIPMParams, x_now: float, step: float, energy
     return min(max(d, 0.0), d_max)
 
 
+def braking_aim(params: BLIPMParams, x_t: float) -> float:
+    """The swing target to command for a braking placement ``x_t`` (Eq. 6 with ``energy < 0``):
+    ``x_t`` turned one touch-down tolerance (1 deg) farther out, at most ``x_max``.
+
+    The leg touches down as soon as it is within 1 deg of ``phi_ref`` (Sec. II), i.e. up to 1 deg
+    short when it swings in from the mass's side. On the braking branch Eq. 6 needs
+    ``L_step > x_max`` (Eq. 3 restoring), and near rest it gives ``L_step = x_max`` exactly, so a
+    short landing makes the double support unstable and the model cannot stand. Aimed this way
+    the foot lands between ``x_t`` and the aim point: at least the planned braking.
+    """
+    y0 = params.height
+    return min(y0 * math.tan(math.atan(x_t / y0) + TOUCHDOWN_ANGLE_TOLERANCE), params.x_max)
+
+
 class ReactiveBalanceController:
     """The paper's controller as a policy for the bLIPM envs: ``controller(obs) -> action``.
 
     The observation layout is :class:`bobgym.envs.blipm.BLIPMWalkEnv`'s; the action is the
-    normalised (x_T, D) pair. In single support D is ``D_max`` (the planning assumption), in
-    double support x_T is irrelevant and left at its last value.
+    normalised (x_T, D) pair. In single support D is ``D_max`` (the planning assumption) and a
+    braking x_T is commanded through :func:`braking_aim`; in double support x_T is irrelevant and
+    left at its last value.
     """
 
     def __init__(self, params: BLIPMParams):
@@ -122,7 +137,8 @@ class ReactiveBalanceController:
         d_max = max(self.params.x_max - x_now, 0.0)
         if double:
             return self._last_target, double_support_length(self.params, x_now, step, energy)
-        self._last_target = swing_target(self.params, x_now, energy)
+        target = swing_target(self.params, x_now, energy)
+        self._last_target = braking_aim(self.params, target) if energy < 0.0 else target
         return self._last_target, d_max
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:

@@ -209,6 +209,11 @@ def _bisect(survives: Callable[[float], bool], low: float, high: float, tol: flo
     below a threshold; ``low`` must survive (returned as is if ``high`` survives too)."""
     if survives(high):
         return high
+    return _refine(survives, low, high, tol)
+
+
+def _refine(survives: Callable[[float], bool], low: float, high: float, tol: float) -> float:
+    """Bisect between a surviving ``low`` and a failing ``high`` to ``tol``; the last survivor."""
     while high - low > tol:
         mid = 0.5 * (low + high)
         if survives(mid):
@@ -227,8 +232,9 @@ def survives_standing_push(
     stance_length: float = 0.9,
 ) -> bool:
     """True if the standing model (v* = 0, mass at mid-stance at rest) recovers from the push:
-    no fall for ``horizon`` s after it and back near rest (``|v| < 0.2`` m/s over the last 1 s;
-    without this a model that runs away at ~4 m/s without falling would count as recovered)."""
+    no fall for ``horizon`` s after it and standing in double support through the last 1 s.
+    Swaying in double support counts as standing (Sec. II); a model that is still stepping, or
+    runs away at ~4 m/s without falling, does not."""
     env = BLIPMStandEnv(
         frame_skip=1, swing_torque_limit=swing_torque_limit, stance_length=stance_length
     )
@@ -239,10 +245,8 @@ def survives_standing_push(
     }
     traj = run_controlled(env, onset + duration + horizon, options)
     env.close()
-    if traj.fell:
-        return False
     last = traj.time >= traj.time[-1] - 1.0
-    return bool(np.abs(traj.v[last]).max() < 0.2)
+    return not traj.fell and bool(traj.double_support[last].all())
 
 
 def walks_steadily(
@@ -281,12 +285,34 @@ def walks_steadily(
     return abs(mean - target_speed) <= tolerance * abs(target_speed)
 
 
-def max_standing_push(
-    swing_torque_limit: float | None, direction: float, high: float = 400.0, tol: float = 1.0
+def _grid_then_bisect(
+    survives: Callable[[float], bool], step: float, high: float, tol: float
 ) -> float:
-    """Largest 100 ms standing push (% bw) survived in ``direction`` (+1/-1), by bisection."""
-    return _bisect(
-        lambda bw: survives_standing_push(direction * bw, swing_torque_limit), 0.0, high, tol
+    """Largest value ``p`` in [0, high] such that ``survives`` holds at every grid point
+    ``step, 2 step, ...`` below ``p`` and at ``p`` itself: scan the grid upward to the first
+    failing point, then bisect (to ``tol``) between it and the last surviving one. Unlike a
+    bisection over the whole range this never reports a threshold above a failing grid point,
+    which matters because survival is not monotone in the push size."""
+    grid = np.arange(step, high + 0.5 * step, step)
+    low = 0.0
+    for point in grid:
+        if not survives(float(point)):
+            return _refine(survives, low, float(point), tol)
+        low = float(point)
+    return low
+
+
+def max_standing_push(
+    swing_torque_limit: float | None,
+    direction: float,
+    high: float = 400.0,
+    step: float = 20.0,
+    tol: float = 1.0,
+) -> float:
+    """Largest 100 ms standing push (% bw) survived in ``direction`` (+1/-1) with every smaller
+    grid push (``step`` % bw) survived too (:func:`_grid_then_bisect`)."""
+    return _grid_then_bisect(
+        lambda bw: survives_standing_push(direction * bw, swing_torque_limit), step, high, tol
     )
 
 
@@ -297,12 +323,12 @@ def max_steady_speed(
     return _bisect(lambda v: walks_steadily(v, swing_torque_limit), 0.05, high, tol)
 
 
-def _sweep_row(args: tuple[float, float, float]) -> dict:
-    tau, push_tol, speed_tol = args
+def _sweep_row(args: tuple[float, float, float, float]) -> dict:
+    tau, push_step, push_tol, speed_tol = args
     return {
         "tau_max": tau,
-        "max_push_forward_bw": max_standing_push(tau, +1.0, tol=push_tol),
-        "max_push_backward_bw": max_standing_push(tau, -1.0, tol=push_tol),
+        "max_push_forward_bw": max_standing_push(tau, +1.0, step=push_step, tol=push_tol),
+        "max_push_backward_bw": max_standing_push(tau, -1.0, step=push_step, tol=push_tol),
         "max_steady_speed": max_steady_speed(tau, tol=speed_tol),
     }
 
@@ -331,14 +357,16 @@ def _map(function, items: Sequence, workers: int, progress: bool, label: str) ->
 
 def push_sweep(
     torque_limits: Iterable[float],
+    push_step: float = 20.0,
     push_tol: float = 1.0,
     speed_tol: float = 0.02,
     workers: int = 1,
     progress: bool = False,
 ) -> list[dict]:
     """Fig. 5B: for each swing torque limit (N m), the largest 100 ms standing push survived in
-    both directions (% bw) and the largest steady walking speed (m/s)."""
-    items = [(float(t), push_tol, speed_tol) for t in torque_limits]
+    both directions (% bw; grid scan in ``push_step`` then bisection to ``push_tol``) and the
+    largest steady walking speed (m/s, bisection to ``speed_tol``)."""
+    items = [(float(t), push_step, push_tol, speed_tol) for t in torque_limits]
     for tau, *_ in items:
         if not math.isfinite(tau) or tau <= 0:
             raise ValueError(f"torque limits must be positive, got {tau}")

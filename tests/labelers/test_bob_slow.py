@@ -26,12 +26,34 @@ def test_full_lip_bob_matches_analytic() -> None:
     assert err < 1e-3
 
 
+@pytest.fixture(scope="module")
+def whole_body() -> dict:
+    return {
+        name: run_bob(BobConfig(model=name, spacing=0.02), workers=2)
+        for name in ("flat", "segmented")
+    }
+
+
+def _valid(res: dict, key: str) -> dict[float, float]:
+    return {p["x"]: p[key] for p in res["points"] if p[key] is not None}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["flat", "segmented"])
-def test_whole_body_bob_home_point(name: str) -> None:
-    """At the home COM x the biped can absorb some velocity in both directions."""
-    res = run_bob(BobConfig(model=name, spacing=0.02, max_points=1), workers=2)
-    home = min(res["points"], key=lambda p: abs(p["x"] - 0.001))
-    assert home["status_max"] == "ok" and home["status_min"] == "ok", home
-    assert home["v_max"] > 0 > home["v_min"]
-    assert np.isfinite([home["v_max"], home["v_min"]]).all()
+def test_full_whole_body_bobs(whole_body: dict) -> None:
+    """Full BoBs: a contiguous band of valid points around home on both segments, the upper
+    segment above the lower one, both sloping down like the LIP's, and wider than the LIP's
+    velocity range at every valid x."""
+    lp = lip_params_from_model(load_model("lip"))
+    for res in whole_body.values():
+        vmax, vmin = _valid(res, "v_max"), _valid(res, "v_min")
+        assert len(vmax) >= 10 and len(vmin) >= 10
+        both = sorted(set(vmax) & set(vmin))
+        assert all(vmax[x] > vmin[x] for x in both)
+        xs = np.array(both)
+        slope_lo = np.polyfit(xs, [vmin[x] for x in both], 1)[0]
+        assert -4.0 < slope_lo < -1.5  # LIP: -omega = -2.96
+        lo, hi = lip_boundary(xs, lp)
+        assert np.all(np.array([vmin[x] for x in both]) < lo)
+        assert np.all(np.array([vmax[x] for x in both]) > hi)
+    seg, flat = whole_body["segmented"], whole_body["flat"]
+    assert min(_valid(seg, "v_min").values()) < min(_valid(flat, "v_min").values())

@@ -7,7 +7,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from bobgym.labelers.bob import make_problem
+from bobgym.labelers.bob import BobConfig, make_problem, run_bob
+from bobgym.labelers.lip import lip_boundary, lip_params_from_model
+from bobgym.models import load_model
 from bobgym.models.posture import stand
 
 
@@ -25,14 +27,40 @@ def test_quiet_stance_is_feasible_and_push_is_not(name: str) -> None:
     problem = make_problem(name)
     data = mujoco.MjData(problem.model)
     stand(problem.model, data, {"knee": 0.1, "ankle": -0.05})
-    q = np.array(data.qpos)
+    q = problem.stance.reduce(data.qpos)
     zero = np.zeros(problem.nv)
     viol, names = _path_values(problem, q, zero, zero)
     assert np.max(viol) <= 1.0, names[int(np.argmax(viol))]
-    # a large forward whole-body acceleration puts the COP far behind the heel / breaks friction
+    # a fast forward lean of the whole body moves the COP out of the foot / breaks friction
     qdd = zero.copy()
-    qdd[0] = 30.0
+    qdd[problem.index("ankle")] = -30.0
     viol, names = _path_values(problem, q, zero, qdd)
     bad = {n for n, v in zip(names, viol) if v > 1.0}
     assert bad & {"cop >= LL", "friction+", "friction-"}
     assert problem.home_x() == pytest.approx(0.001, abs=1e-3)  # paper: x0 = 0.001 m
+
+
+@pytest.fixture(scope="module")
+def home_points() -> dict:
+    """A small BoB of each whole-body model: the home point and its backward neighbour."""
+    out = {}
+    for name in ("flat", "segmented"):
+        res = run_bob(BobConfig(model=name, spacing=0.04, max_points=1), workers=2)
+        out[name] = {round(p["x"], 3): p for p in res["points"]}
+    return out
+
+
+def test_small_whole_body_bob_is_valid_and_ordered(home_points: dict) -> None:
+    """Both directions solve and pass the re-check at home; both bodies absorb more velocity than
+    the LIP, and heel rocking lets the segmented foot absorb more backward velocity than the flat
+    foot. (Forward, the segmented foot's COP on the toe is limited by the toe flexors, which the
+    rigid flat foot does not have: see docs/labeler.md.)"""
+    lip = lip_params_from_model(load_model("lip"))
+    flat, seg = home_points["flat"][0.001], home_points["segmented"][0.001]
+    for p in (flat, seg):
+        assert p["status_max"] == "ok" and p["status_min"] == "ok", p
+    lip_min, lip_max = lip_boundary(0.001, lip)
+    assert min(seg["v_max"], flat["v_max"]) > lip_max > 0
+    assert seg["v_min"] < flat["v_min"] < lip_min < 0
+    back = home_points["flat"][round(0.001 - 0.04, 3)]
+    assert back["status_min"] == "ok" and back["v_min"] > flat["v_min"]  # lower segment slopes down

@@ -117,6 +117,8 @@ def test_scenario_fig5a():
         "final_speed_mean",
     }
     assert not s["fell"]
+    assert s["steps_to_stop"] is not None and s["steps_to_stop"] <= 4  # stands after v* = 0
+    assert s["corrective_steps"] is not None  # and again after the -60 % bw push
     assert s["max_backward_speed"] < -1.0  # the -60 % bw push drives it backward
     assert s["final_speed_mean"] == pytest.approx(1.5, rel=0.1)
     kinds = {e["type"] for e in result["events"]}
@@ -140,6 +142,15 @@ def test_push_survival_is_monotone_and_symmetric_coarse():
 def test_bisection_finds_the_threshold():
     assert ex._bisect(lambda v: v <= 3.3, 0.0, 10.0, 0.01) == pytest.approx(3.3, abs=0.01)
     assert ex._bisect(lambda v: True, 0.0, 10.0, 0.01) == 10.0
+
+
+def test_grid_scan_reports_no_threshold_above_a_failure():
+    def survives(v):  # not monotone: fails in (30, 50), survives again above
+        return v <= 30.0 or v >= 50.0
+
+    assert ex._bisect(survives, 0.0, 100.0, 0.5) == 100.0  # bisection is fooled
+    assert ex._grid_then_bisect(survives, 20.0, 100.0, 0.5) == pytest.approx(30.0, abs=0.5)
+    assert ex._grid_then_bisect(lambda v: True, 20.0, 100.0, 0.5) == 100.0
 
 
 def test_constant_force_coarse():

@@ -1,0 +1,98 @@
+"""``bobgym indicators``: balance indicators of a model's BoB and the margins of one COM state."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from bobgym.labelers.indicators import Boundary
+
+#: the paper's example state of Table 2 (m, m/s)
+DEFAULT_STATE = (-0.1, 0.5)
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register the ``indicators`` sub-command."""
+    p = subparsers.add_parser("indicators", help="BoB balance indicators and state margins")
+    p.add_argument("--model", required=True, choices=("lip", "flat", "segmented"))
+    p.add_argument(
+        "--state",
+        nargs=2,
+        type=float,
+        metavar=("X", "XDOT"),
+        default=DEFAULT_STATE,
+        help="COM state in m and m/s (default: the paper's Table 2 state -0.1 0.5)",
+    )
+    p.add_argument(
+        "--dataset",
+        type=Path,
+        default=None,
+        help="BoB dataset to reuse, or to write if absent (default runs/<model>.parquet)",
+    )
+    p.add_argument("--y", type=float, default=1.12, help="COM height y~ of the BoB in m")
+    p.add_argument("--spacing", type=float, default=0.02, help="x~ spacing if the BoB is computed")
+    p.add_argument("--workers", type=int, default=1, help="solver processes if computed")
+    p.add_argument(
+        "--fit-range",
+        nargs=2,
+        type=float,
+        metavar=("LO", "HI"),
+        default=None,
+        help="x-window of the line fits in m (default: inner half of the BoB's x-extent)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def boundary(model: str, path: Path, y: float, spacing: float, workers: int) -> Boundary:
+    """The model's BoB: read from ``path`` (model hash checked) if it exists, else solved there."""
+    from bobgym.labelers import dataset as ds
+    from bobgym.labelers.indicators import Boundary
+    from bobgym.models import model_hash
+
+    if path.exists():
+        rows = ds.load_dataset(path, model, model_hash(model)).to_pylist()
+        return Boundary.from_rows(rows, y)
+    from bobgym.labelers.bob import BobConfig, run_bob
+
+    result = run_bob(BobConfig(model=model, spacing=spacing, y=y), out=path, workers=workers)
+    return Boundary.from_points(result["points"])
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from bobgym.cli import print_result
+    from bobgym.labelers.indicators import from_boundary
+
+    if not np.all(np.isfinite(args.state)):
+        raise ValueError(f"--state must be finite, got {args.state[0]} {args.state[1]}")
+    path = args.dataset or Path("runs") / f"{args.model}.parquet"
+    b = boundary(args.model, path, args.y, args.spacing, args.workers)
+    ind = from_boundary(args.model, b, tuple(args.fit_range) if args.fit_range else None)
+    res = ind.to_json(tuple(args.state))
+    s = res["state"]
+    lines = [
+        f"Balance indicators of {args.model} (BoB {path}; foot edges heel {ind.lip.heel:.3f} m, "
+        f"toe {ind.lip.toe:.3f} m; equivalent LIP y0 {ind.lip.y0} m, "
+        f"omega {ind.lip.omega:.3f} 1/s)",
+        f"Omega_upper {res['omega_upper']:8.4f} 1/s  R^2 {res['r2_upper']:.5f}  "
+        f"fit x in [{ind.upper.x_range[0]:.3f}, {ind.upper.x_range[1]:.3f}] m  "
+        f"y0' = g/Omega^2 = {res['y0_upper']:.4f} m",
+        f"Omega_lower {res['omega_lower']:8.4f} 1/s  R^2 {res['r2_lower']:.5f}  "
+        f"fit x in [{ind.lower.x_range[0]:.3f}, {ind.lower.x_range[1]:.3f}] m  "
+        f"y0' = g/Omega^2 = {res['y0_lower']:.4f} m",
+        f"reachable margins (rest position beyond the foot edge): "
+        f"Delta_R- {res['dR_minus']:.4f} m, Delta_R+ {res['dR_plus']:.4f} m",
+        f"stabilising moment Delta_R m g: rear {res['moment_minus']:.2f} N m, "
+        f"front {res['moment_plus']:.2f} N m",
+        f"viable margins (BoB x-extent beyond the foot edge): Delta_V- {res['dV_minus']:.4f} m, "
+        f"Delta_V+ {res['dV_plus']:.4f} m",
+        f"state (x, xdot) = ({s['x']}, {s['xdot']}): XCoM {s['xcom']:.4f} m, "
+        f"MOS {s['mos']:.4f} m ({s['mos_side']}), MOS' {s['mos_prime']:.4f} m, "
+        f"eMOS = MOS' + Delta_R {s['emos']:.4f} m ({s['side']}); negative = unbalanced",
+    ]
+    print_result(res, args.json, "\n".join(lines))
+    return 0

@@ -1,0 +1,48 @@
+"""``bobgym replay``: replay a whole-body BoB's optimal recoveries in MuJoCo."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register the ``replay`` sub-command."""
+    p = subparsers.add_parser("replay", help="replay BoB optimal recoveries in the MuJoCo env")
+    p.add_argument("--model", required=True, choices=("flat", "segmented"))
+    p.add_argument(
+        "--dataset",
+        type=Path,
+        default=None,
+        help="BoB dataset to replay, or to write if absent (default runs/<model>.parquet)",
+    )
+    p.add_argument("--shrink", type=float, default=0.95, help="initial velocity scale (> 0)")
+    p.add_argument("--spacing", type=float, default=0.02, help="x~ spacing if the BoB is computed")
+    p.add_argument("--workers", type=int, default=1, help="solver processes if computed")
+    p.add_argument("--video", type=Path, default=None, help="write a few replay GIFs here")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from bobgym.cli import print_result
+    from bobgym.training.replay import replay_dataset
+
+    if not args.shrink > 0:
+        raise ValueError(f"--shrink must be > 0, got {args.shrink}")
+    path = args.dataset or Path("runs") / f"{args.model}.parquet"
+    if not path.exists():
+        from bobgym.labelers.bob import BobConfig, run_bob
+
+        run_bob(BobConfig(model=args.model, spacing=args.spacing), out=path, workers=args.workers)
+    res = replay_dataset(path, args.model, args.shrink, args.video)
+    out = res["outside"]
+    lines = [
+        f"Replay of {args.model} BoB {path} in MuJoCo: {res['recovered']} of {res['n']} recovered "
+        f"at velocity x{args.shrink} ({res['recovered_fraction']:.0%}); "
+        f"{out['recovered']} of {out['n']} at x{out['scale']} ({out['recovered_fraction']:.0%})",
+        *(f"  x~ {f['x']:+.3f} {f['direction']}: {f['reason']}" for f in res["failures"]),
+        *(f"  video {v}" for v in res.get("videos", [])),
+    ]
+    print_result(res, args.json, "\n".join(lines))
+    return 0

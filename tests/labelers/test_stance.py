@@ -1,0 +1,67 @@
+"""Stance coordinates and Newton-Euler forces against MuJoCo (mj_inverse, mj_jac, sites)."""
+
+from __future__ import annotations
+
+import casadi as ca
+import mujoco
+import numpy as np
+import pytest
+
+from bobgym.labelers.stance import ROCK_DELTA, StanceModel
+from bobgym.models import load_model
+
+
+def _random_states(st: StanceModel, rng: np.random.Generator, n: int):
+    m = st.model
+    lo, hi = np.full(st.nr, -0.3), np.full(st.nr, 0.3)
+    for k, d in enumerate(st.joint_dofs):
+        lo[k + st.rocking], hi[k + st.rocking] = m.jnt_range[m.dof_jntid[d]]
+    for _ in range(n):
+        yield rng.uniform(lo, hi), rng.normal(0, 2, st.nr), rng.normal(0, 20, st.nr)
+
+
+@pytest.mark.parametrize("name", ["flat", "segmented"])
+def test_newton_euler_equals_mujoco_inverse_dynamics(name: str) -> None:
+    model = load_model(name)
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    st = StanceModel(model, rocking=name == "segmented")
+    f = ca.Function(
+        "ne", [st.r, st.rd, st.rdd, st.toe_share], [st.fx, st.fz, st.px, st.tau, st.com]
+    )
+    data = mujoco.MjData(model)
+    foot, toe = model.body("foot").id, model.body("toe").id
+    rng = np.random.default_rng(0)
+    for r, rd, rdd in _random_states(st, rng, 100):
+        share = rng.uniform() if name == "segmented" else 0.0
+        fx, fz, px, tau, com = (np.array(v).ravel() for v in f(r, rd, rdd, share))
+        data.qpos[:], data.qvel[:], data.qacc[:] = st.full(r, rd, rdd)
+        mujoco.mj_inverse(model, data)
+        jac = np.zeros((3, model.nv))
+        gen = np.zeros(model.nv)
+        for body, w in ((foot, 1 - share), (toe, share)):
+            mujoco.mj_jac(model, data, jac, None, np.array([px[0], 0.0, 0.0]), body)
+            gen += w * jac.T @ np.array([fx[0], 0.0, fz[0]])
+        gen[st.joint_dofs] += tau
+        scale = np.max(np.abs(data.qfrc_inverse)) + 1.0
+        np.testing.assert_allclose(gen, data.qfrc_inverse, rtol=0, atol=1e-8 * scale)
+        np.testing.assert_allclose(com, data.subtree_com[1], atol=1e-10)
+
+
+def test_rocking_foot_rolls_on_heel_or_ball_without_slipping() -> None:
+    model = load_model("segmented")
+    st = StanceModel(model, rocking=True)
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    heel0, ball0 = data.site("heel").xpos.copy(), data.site("ball").xpos.copy()
+    rng = np.random.default_rng(1)
+    for r, _, _ in _random_states(st, rng, 50):
+        data.qpos[:] = st.full(r, np.zeros(st.nr))[0]
+        mujoco.mj_kinematics(model, data)
+        foot_pitch = np.arctan2(data.body("foot").xmat[2], data.body("foot").xmat[0])
+        assert foot_pitch == pytest.approx(-r[0], abs=1e-12)
+        assert np.allclose(st.reduce(data.qpos), r, atol=1e-12)
+        if r[0] > 10 * ROCK_DELTA:  # rocking back on the heel
+            np.testing.assert_allclose(data.site("heel").xpos, heel0, atol=1e-9)
+        elif r[0] < -10 * ROCK_DELTA:  # heel lifted, rolling on the ball
+            np.testing.assert_allclose(data.site("ball").xpos, ball0, atol=1e-9)
+        assert min(data.site("heel").xpos[2], data.site("ball").xpos[2]) > -4.5e-4

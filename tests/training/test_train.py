@@ -1,0 +1,86 @@
+"""Training: a few hundred steps, the run directory, reload, resume; bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+from bobgym.cli import main
+from bobgym.training.agents import load_agent
+from bobgym.training.config import LinearSchedule, load_hyperparams
+from bobgym.training.train import make_env, train
+
+TINY = {
+    "ppo": """LIPStand-v0:
+  n_envs: 1
+  policy: MlpPolicy
+  normalize: true
+  n_steps: 64
+  batch_size: 32
+  n_epochs: 1
+  learning_rate: lin_3e-4
+  policy_kwargs: {net_arch: [16], activation_fn: tanh}
+""",
+    "sac": """LIPStand-v0:
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: false}
+  learning_starts: 32
+  buffer_size: 1000
+  batch_size: 16
+  policy_kwargs: {net_arch: [16]}
+""",
+}
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_train_reload_and_resume(tmp_path, algo):
+    yml = tmp_path / f"{algo}.yml"
+    yml.write_text(TINY[algo])
+    run = tmp_path / "run"
+    args = dict(env_id="LIPStand-v0", algo=algo, seed=3, hyperparams=yml, out=run,
+                eval_freq=64, save_freq=64, eval_episodes=1, progress=False)  # fmt: skip
+    first = train(timesteps=128, **args)
+    assert first["timesteps"] == 128 and first["seed"] == 3 and first["model_hash"]
+    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "best/best_model.zip",
+                 "checkpoints/rl_model_128_steps.zip", "eval/evaluations.npz"):  # fmt: skip
+        assert (run / name).exists(), name
+    if algo == "sac":
+        assert (run / "checkpoints/rl_model_replay_buffer_128_steps.pkl").exists()
+    with pytest.raises(ValueError, match="--resume"):
+        train(timesteps=192, **args)
+    resumed = train(timesteps=192, resume=True, **args)
+    assert resumed["timesteps"] == 192
+    assert [s["start_timesteps"] for s in resumed["sessions"]] == [0, 128]
+    assert json.loads((run / "run.json").read_text())["timesteps"] == 192
+    env = make_env("LIPStand-v0", {})
+    agent = load_agent(str(run), "LIPStand-v0", env)
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.contains(np.asarray(agent(obs), dtype=np.float32))
+
+
+def test_hyperparams_of_the_shipped_files():
+    hp = load_hyperparams("ppo", "SegmentedFootStand-v0")
+    assert hp.n_envs == 2 and hp.normalize == {"norm_obs": True, "norm_reward": True}
+    assert isinstance(hp.algo_kwargs["learning_rate"], LinearSchedule)
+    assert load_hyperparams("sac", "FlatFootStand-v0").algo_kwargs["buffer_size"] == 200_000
+
+
+@pytest.mark.parametrize(
+    ("text", "env", "algo", "message"),
+    [
+        ("LIPStand-v0: {n_steps: 64", "LIPStand-v0", "ppo", "not valid YAML"),
+        ("LIPStand-v0: {n_stepz: 64}", "LIPStand-v0", "ppo", "unknown ppo hyperparameter"),
+        ("LIPStand-v0: {n_envs: 0}", "LIPStand-v0", "ppo", "positive integer"),
+        ("LIPStand-v0: {}", "FlatFootStand-v0", "ppo", "no ppo hyperparameters"),
+        ("LIPStand-v0: {}", "LIPStand-v0", "dqn", "unknown algo"),
+        ("LIPStand-v0: {}", "NoSuchEnv-v0", "ppo", "unknown env id"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(tmp_path, capsys, text, env, algo, message):
+    yml = tmp_path / "h.yml"
+    yml.write_text(text)
+    argv = ["train", "--env", env, "--algo", algo, "--hyperparams", str(yml), "--out",
+            str(tmp_path / "run")]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err

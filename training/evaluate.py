@@ -1,0 +1,334 @@
+"""Score an agent against the Boundary of Balance of its model (``bobgym evaluate``).
+
+The protocol (docs/training.md has the full text and the reasons for each number):
+
+1. **Postures.** One per sampled COM position x~ of the BoB dataset (its whole grid, including
+   the samples where no value was found, whose states are all outside). The canonical lean is an
+   *ankle-strategy lean*: the body rotates rigidly about the ankle (all other joints at 0, foot
+   flat), the ankle angle found by bisection so that the COM is at x~ (the LIP: its mass moved to
+   x~). Positions the lean cannot reach are skipped. The model starts at rest.
+2. **Push.** A trunk force pulse (env reset option ``push``) of ``duration`` = 100 ms from t = 0,
+   forward or backward, with ``n_magnitudes`` magnitudes per direction evenly spaced up to the one
+   whose nominal velocity change ``J / m`` is ``1 + beyond`` (130 %) times the BoB's largest
+   velocity in that direction.
+3. **Label.** The COM state (x, xdot) at the end of the pulse is inside the BoB if its x lies
+   within the x-extent where both extremes were solved and ``v_min(x) <= xdot <= v_max(x)``
+   (linear interpolation between samples); the signed margin is ``min(xdot - v_min, v_max -
+   xdot)`` (none outside the x-extent).
+4. **Run.** The agent acts from t = 0 until the model rests (COM speed below ``rest_speed`` for
+   ``rest_time``), the env terminates (a fall or a stance change, the env's own rules) or
+   ``horizon`` s after the pulse. **Recovered** = at rest, never terminated, COM height at least
+   ``upright`` times its initial height.
+5. **Scores.** ``coverage`` = recovered fraction of the inside states, ``excess`` = recovered
+   fraction of the outside states; the largest survivable impulse each way at the home posture:
+   scan the magnitude grid upward to its first failure, then bisect to ``impulse_tol``.
+
+The env and the agent come from factories, so a test can inject a scripted pair.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: env id -> (BoB model, lean coordinate, its search bracket in the coordinate's unit)
+BENCHMARKS: dict[str, tuple[str, str, tuple[float, float]]] = {
+    "SegmentedFootStand-v0": ("segmented", "ankle", (-0.3, 0.3)),
+    "FlatFootStand-v0": ("flat", "ankle", (-0.3, 0.3)),
+    "LIPStand-v0": ("lip", "lip_x", (-0.5, 0.5)),
+}
+SCORE_KEYS = ("env", "agent", "coverage", "excess", "n_inside", "n_outside",
+              "max_impulse_forward_Ns", "max_impulse_backward_Ns")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """The numbers of the protocol (module docstring)."""
+
+    duration: float = 0.1  # s, pulse length
+    n_magnitudes: int = 20  # per direction
+    beyond: float = 0.3  # the grid reaches (1 + beyond) x the BoB's velocity range
+    horizon: float = 5.0  # s after the pulse
+    rest_speed: float = 0.02  # m/s
+    rest_time: float = 0.3  # s
+    upright: float = 0.95  # fraction of the initial COM height
+    impulse_tol: float = 0.25  # N s, bisection tolerance
+
+
+@dataclass(frozen=True)
+class Region:
+    """The BoB as a region of COM states: ``grid`` is every sampled x~; ``x``, ``v_min``,
+    ``v_max`` the samples where both extremes are known (sorted)."""
+
+    grid: np.ndarray
+    x: np.ndarray
+    v_min: np.ndarray
+    v_max: np.ndarray
+
+    @classmethod
+    def from_boundary(cls, boundary) -> Region:  # noqa: ANN001 - labelers.indicators.Boundary
+        both = np.isfinite(boundary.v_min) & np.isfinite(boundary.v_max)
+        if not both.any():
+            raise ValueError("the BoB has no sample with both velocity extremes")
+        return cls(boundary.x.copy(), boundary.x[both], boundary.v_min[both], boundary.v_max[both])
+
+    def label(self, x: float, xdot: float) -> tuple[bool, float | None]:
+        """``(inside, signed velocity margin)``; the margin is None outside the x-extent."""
+        if not self.x[0] <= x <= self.x[-1]:
+            return False, None
+        margin = min(
+            xdot - np.interp(x, self.x, self.v_min), np.interp(x, self.x, self.v_max) - xdot
+        )
+        return bool(margin >= 0), float(margin)
+
+
+@dataclass(frozen=True)
+class Trial:
+    x_target: float  # m, the posture's COM x (None-like NaN: the home posture)
+    lean: float | None  # lean coordinate value; None = home posture
+    direction: int  # +1 forward, -1 backward
+    magnitude: float  # N
+
+
+@dataclass(frozen=True)
+class Outcome:
+    trial: Trial
+    x: float  # COM state at the end of the pulse
+    xdot: float
+    recovered: bool
+    termination: str | None
+    seconds: float  # simulated time of the run
+
+
+class Runner:
+    """One env and one agent running trials (one per worker process)."""
+
+    def __init__(
+        self, make_env: Callable, make_agent: Callable, lean_joint: str, protocol: Protocol
+    ):
+        self.env = make_env()
+        self.agent = make_agent(self.env)
+        self.joint = lean_joint
+        self.protocol = protocol
+        self.dt = float(self.env.unwrapped.dt)
+
+    def reset(self, options: dict):
+        return self.env.reset(seed=0, options=options)
+
+    def run(self, trial: Trial) -> Outcome:
+        p = self.protocol
+        push = {"magnitude": trial.magnitude, "direction": trial.direction,
+                "duration": p.duration, "onset": 0.0}  # fmt: skip
+        options = {"push": push}
+        if trial.lean is not None:
+            options["joints"] = {self.joint: trial.lean}
+        obs, info = self.reset(options)
+        z0 = float(info["com"][1])
+        pulse = round(p.duration / self.dt)
+        rest = max(1, round(p.rest_time / self.dt))
+        termination, still, post = None, 0, None
+        for k in range(1, pulse + round(p.horizon / self.dt) + 1):
+            obs, _, terminated, _, info = self.env.step(self.agent(obs))
+            if terminated and termination is None:
+                termination = info.get("termination") or "terminated"
+            if k == pulse:
+                post = (float(info["com"][0]), float(info["com_vel"][0]))
+            if k >= pulse:
+                if termination is not None:
+                    break
+                still = still + 1 if np.linalg.norm(info["com_vel"]) < p.rest_speed else 0
+                if still >= rest:
+                    break
+        upright = float(info["com"][1]) >= p.upright * z0
+        recovered = termination is None and still >= rest and upright
+        return Outcome(trial, *post, recovered, termination, k * self.dt)
+
+    def com_x(self, lean: float) -> float:
+        _, info = self.reset({"joints": {self.joint: lean}})
+        return float(info["com"][0])
+
+    def max_impulse(self, direction: int, magnitudes: tuple[float, ...]) -> float:
+        """Largest survivable impulse (N s) at home: grid scan to the first failure, bisection."""
+
+        def survives(force: float) -> bool:
+            return self.run(Trial(math.nan, None, direction, force)).recovered
+
+        low = 0.0
+        for force in magnitudes:
+            if not survives(force):
+                high = force
+                tol = self.protocol.impulse_tol / self.protocol.duration
+                while high - low > tol:
+                    mid = 0.5 * (low + high)
+                    low, high = (mid, high) if survives(mid) else (low, mid)
+                break
+            low = force
+        return low * self.protocol.duration
+
+
+def solve_lean(com_x: Callable[[float], float], x_target: float, bracket: tuple[float, float],
+               tol: float = 1e-5) -> float | None:  # fmt: skip
+    """The lean with ``com_x(lean) = x_target`` by bisection in ``bracket`` (None: not reached)."""
+    lo, hi = bracket
+    f_lo, f_hi = com_x(lo) - x_target, com_x(hi) - x_target
+    if f_lo * f_hi > 0:
+        return None
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        f_mid = com_x(mid) - x_target
+        if abs(f_mid) < tol:
+            return mid
+        lo, hi, f_lo = (mid, hi, f_mid) if f_mid * f_lo > 0 else (lo, mid, f_lo)
+    return 0.5 * (lo + hi)
+
+
+def magnitudes(
+    region: Region, mass: float, protocol: Protocol, direction: int
+) -> tuple[float, ...]:
+    """The force grid (N) of one direction: up to ``(1 + beyond) m |v_extreme| / duration``."""
+    extreme = region.v_max.max() if direction > 0 else -region.v_min.min()
+    top = (1 + protocol.beyond) * mass * max(float(extreme), 0.0) / protocol.duration
+    n = protocol.n_magnitudes
+    return tuple(top * k / n for k in range(1, n + 1))
+
+
+# --- parallel workers -----------------------------------------------------------------------
+_RUNNER: Runner | None = None
+
+
+def _init_worker(*args) -> None:
+    global _RUNNER
+    import torch
+
+    torch.set_num_threads(1)
+    _RUNNER = Runner(*args)
+
+
+def _run_trial(trial: Trial) -> Outcome:
+    return _RUNNER.run(trial)
+
+
+def _max_impulse(job: tuple[int, tuple[float, ...]]) -> float:
+    return _RUNNER.max_impulse(*job)
+
+
+@dataclass
+class Evaluation:
+    """Scores (the ``--json`` object), every trial and the cost of the run."""
+
+    scores: dict
+    outcomes: list[Outcome]
+    skipped: list[float]  # x~ the canonical lean cannot reach
+    wall_s: float
+
+    @property
+    def trials_per_s(self) -> float:
+        return len(self.outcomes) / self.wall_s if self.wall_s > 0 else math.nan
+
+
+def evaluate(
+    env_id: str,
+    agent_name: str,
+    region: Region,
+    make_env: Callable,
+    make_agent: Callable,
+    lean: tuple[str, tuple[float, float]],
+    protocol: Protocol = Protocol(),
+    workers: int = 1,
+) -> Evaluation:
+    """Run the protocol; ``lean`` = (lean coordinate, bracket). Factories must be picklable for
+    ``workers > 1`` (each worker builds its own env and agent)."""
+    if workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {workers}")
+    t0 = time.perf_counter()
+    joint, bracket = lean
+    runner = Runner(make_env, make_agent, joint, protocol)
+    mass = float(runner.env.unwrapped.mass)
+    grids = {d: magnitudes(region, mass, protocol, d) for d in (1, -1)}
+    trials, skipped = [], []
+    for x in region.grid:
+        value = solve_lean(runner.com_x, float(x), bracket)
+        if value is None:
+            skipped.append(float(x))
+            continue
+        trials += [Trial(float(x), value, d, f) for d in (1, -1) for f in grids[d]]
+    jobs = [(1, grids[1]), (-1, grids[-1])]
+    if workers == 1:
+        outcomes = [runner.run(t) for t in trials]
+        impulses = [runner.max_impulse(*job) for job in jobs]
+    else:
+        import multiprocessing as mp
+
+        args = (make_env, make_agent, joint, protocol)
+        with ProcessPoolExecutor(workers, mp.get_context("spawn"), _init_worker, args) as pool:
+            chunk = max(1, len(trials) // (8 * workers))
+            outcomes = list(pool.map(_run_trial, trials, chunksize=chunk))
+            impulses = list(pool.map(_max_impulse, jobs))
+    runner.env.close()
+    scores = score(env_id, agent_name, region, outcomes, impulses)
+    return Evaluation(scores, outcomes, skipped, time.perf_counter() - t0)
+
+
+def score(env_id: str, agent: str, region: Region, outcomes: list[Outcome],
+          impulses: list[float]) -> dict:  # fmt: skip
+    """The scores object (keys :data:`SCORE_KEYS`)."""
+    inside = [o.recovered for o in outcomes if region.label(o.x, o.xdot)[0]]
+    outside = [o.recovered for o in outcomes if not region.label(o.x, o.xdot)[0]]
+    frac = lambda hits: sum(hits) / len(hits) if hits else None  # noqa: E731
+    return {
+        "env": env_id,
+        "agent": agent,
+        "coverage": frac(inside),
+        "excess": frac(outside),
+        "n_inside": len(inside),
+        "n_outside": len(outside),
+        "max_impulse_forward_Ns": impulses[0],
+        "max_impulse_backward_Ns": impulses[1],
+    }
+
+
+def trial_rows(region: Region, outcomes: list[Outcome]) -> list[dict]:
+    """One flat dict per trial, with its BoB label (for files and plots)."""
+    rows = []
+    for o in outcomes:
+        inside, margin = region.label(o.x, o.xdot)
+        rows.append({**asdict(o.trial), "x": o.x, "xdot": o.xdot, "inside": inside,
+                     "margin": margin, "recovered": o.recovered, "termination": o.termination,
+                     "seconds": o.seconds})  # fmt: skip
+    return rows
+
+
+def benchmark(env_id: str) -> tuple[str, str, tuple[float, float]]:
+    """``(BoB model, lean coordinate, bracket)`` of ``env_id``, or a ValueError."""
+    if env_id not in BENCHMARKS:
+        raise ValueError(
+            f"{env_id!r} has no Boundary of Balance to score against; evaluate one of "
+            f"{', '.join(BENCHMARKS)}"
+        )
+    return BENCHMARKS[env_id]
+
+
+def load_region(env_id: str, path: Path | None = None) -> Region:
+    """The BoB of ``env_id``'s model from ``path`` (default ``runs/<model>.parquet``)."""
+    from bobgym.labelers import dataset as ds
+    from bobgym.labelers.indicators import Boundary
+    from bobgym.models import model_hash
+
+    model = benchmark(env_id)[0]
+    path = Path(path) if path is not None else Path("runs") / f"{model}.parquet"
+    if not path.exists():
+        raise ValueError(
+            f"no BoB dataset at {path}: compute it with `bobgym bob --model {model} --out {path}` "
+            "or pass --bob PATH"
+        )
+    rows = ds.load_dataset(path, model, model_hash(model)).to_pylist()
+    heights = sorted({round(r["y"], 4) for r in rows})
+    if len(heights) != 1:
+        raise ValueError(f"{path}: BoB rows at several COM heights {heights}; need one")
+    return Region.from_boundary(Boundary.from_rows(rows, heights[0]))
