@@ -42,10 +42,12 @@ def test_quiet_stance_is_feasible_and_push_is_not(name: str) -> None:
 
 @pytest.fixture(scope="module")
 def home_points() -> dict:
-    """A small BoB of each whole-body model: the home point and its backward neighbour."""
+    """A small BoB of each whole-body model: the home point and its forward neighbour (the
+    forward chains only, each warm-starting its second point from the first)."""
     out = {}
     for name in ("flat", "segmented"):
-        res = run_bob(BobConfig(model=name, spacing=0.04, max_points=1), workers=2)
+        cfg = BobConfig(model=name, spacing=0.04, max_points=2, x_range=(0.0, 0.6))
+        res = run_bob(cfg, workers=2)
         out[name] = {round(p["x"], 3): p for p in res["points"]}
     return out
 
@@ -62,5 +64,7 @@ def test_small_whole_body_bob_is_valid_and_ordered(home_points: dict) -> None:
     lip_min, lip_max = lip_boundary(0.001, lip)
     assert min(seg["v_max"], flat["v_max"]) > lip_max > 0
     assert seg["v_min"] < flat["v_min"] < lip_min < 0
-    back = home_points["flat"][round(0.001 - 0.04, 3)]
-    assert back["status_min"] == "ok" and back["v_min"] > flat["v_min"]  # lower segment slopes down
+    for name in ("flat", "segmented"):  # both segments slope down, as the LIP's
+        home, ahead = home_points[name][0.001], home_points[name][0.041]
+        assert ahead["status_min"] == "ok" and ahead["status_max"] == "ok", ahead
+        assert ahead["v_min"] < home["v_min"] and ahead["v_max"] < home["v_max"]

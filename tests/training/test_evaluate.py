@@ -154,3 +154,19 @@ def test_dataset_of_another_model_is_refused(tmp_path):
     assert load_region("FlatFootStand-v0", path).x.size == 5
     with pytest.raises(ValueError, match="do not match model"):
         load_region("SegmentedFootStand-v0", path)
+
+
+@pytest.mark.parametrize("env_id", ["SegmentedFootStand-v0", "FlatFootStand-v0"])
+def test_pretrained_agent_loads_and_stands(env_id):
+    """The shipped agent loads (model hash checked) and keeps a quiet stance for 2 s."""
+    import gymnasium as gym
+
+    env = gym.make(f"bobgym:{env_id}")
+    agent = load_agent("pretrained", env_id, env.unwrapped)
+    obs, _ = env.reset(seed=0)
+    for _ in range(200):
+        action = agent(obs)
+        assert env.action_space.contains(np.asarray(action, dtype=np.float32))
+        obs, _, terminated, truncated, info = env.step(action)
+        assert not terminated, info["termination"]
+    env.close()
