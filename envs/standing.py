@@ -414,8 +414,9 @@ class StandingEnv(MujocoEnv, EzPickle):
         for name, value in joints.items():
             if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name) < 0:
                 raise ValueError(f"unknown joint {name!r} in reset option 'joints'")
-            lo, hi = self.model.joint(name).range
-            out[name] = float(np.clip(value, lo, hi))
+            j = self.model.joint(name)
+            limited = bool(self.model.jnt_limited[j.id])
+            out[name] = float(np.clip(value, *j.range)) if limited else float(value)
         return out
 
     def _joint_dofs(self) -> np.ndarray:

@@ -192,3 +192,11 @@ def test_segmented_foot_rocks_on_ball_and_heel(ankle, modes):
         if terminated:
             break
     assert seen & modes, seen
+
+
+def test_lip_starts_off_centre_when_asked() -> None:
+    """The LIP's slide is unlimited, so a reset position is used as given (not clipped to 0)."""
+    env = gym.make("bobgym:LIPStand-v0")
+    _, info = env.reset(seed=0, options={"joints": {"lip_x": 0.05}})
+    assert info["com"][0] == pytest.approx(0.05)
+    env.close()
