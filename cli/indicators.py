@@ -4,10 +4,6 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from bobgym.labelers.indicators import Boundary
 
 #: the paper's example state of Table 2 (m, m/s)
 DEFAULT_STATE = (-0.1, 0.5)
@@ -46,31 +42,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def boundary(model: str, path: Path, y: float, spacing: float, workers: int) -> Boundary:
-    """The model's BoB: read from ``path`` (model hash checked) if it exists, else solved there."""
-    from bobgym.labelers import dataset as ds
-    from bobgym.labelers.indicators import Boundary
-    from bobgym.models import model_hash
-
-    if path.exists():
-        rows = ds.load_dataset(path, model, model_hash(model)).to_pylist()
-        return Boundary.from_rows(rows, y)
-    from bobgym.labelers.bob import BobConfig, run_bob
-
-    result = run_bob(BobConfig(model=model, spacing=spacing, y=y), out=path, workers=workers)
-    return Boundary.from_points(result["points"])
-
-
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from bobgym.cli import print_result
-    from bobgym.labelers.indicators import from_boundary
+    from bobgym.labelers.bob import default_dataset, ensure_dataset
+    from bobgym.labelers.indicators import Boundary, from_boundary
 
     if not np.all(np.isfinite(args.state)):
         raise ValueError(f"--state must be finite, got {args.state[0]} {args.state[1]}")
-    path = args.dataset or Path("runs") / f"{args.model}.parquet"
-    b = boundary(args.model, path, args.y, args.spacing, args.workers)
+    path = args.dataset or default_dataset(args.model)
+    rows = ensure_dataset(args.model, path, args.y, args.spacing, args.workers)
+    b = Boundary.from_rows(rows, args.y)
     ind = from_boundary(args.model, b, tuple(args.fit_range) if args.fit_range else None)
     res = ind.to_json(tuple(args.state))
     s = res["state"]

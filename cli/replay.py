@@ -26,15 +26,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from bobgym.cli import print_result
+    from bobgym.labelers.bob import default_dataset, ensure_dataset
     from bobgym.training.replay import replay_dataset
 
     if not args.shrink > 0:
         raise ValueError(f"--shrink must be > 0, got {args.shrink}")
-    path = args.dataset or Path("runs") / f"{args.model}.parquet"
-    if not path.exists():
-        from bobgym.labelers.bob import BobConfig, run_bob
-
-        run_bob(BobConfig(model=args.model, spacing=args.spacing), out=path, workers=args.workers)
+    path = args.dataset or default_dataset(args.model)
+    ensure_dataset(args.model, path, spacing=args.spacing, workers=args.workers)
     res = replay_dataset(path, args.model, args.shrink, args.video)
     out = res["outside"]
     lines = [

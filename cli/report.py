@@ -16,7 +16,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--cache",
         type=Path,
-        default=Path("runs"),
+        default=None,
         help="BoB datasets <cache>/<model>.parquet: reused if present (model hash checked), "
         "otherwise computed there (default runs)",
     )
@@ -27,20 +27,24 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from bobgym.cli import print_result
-    from bobgym.cli.indicators import DEFAULT_STATE, boundary
+    from bobgym.cli.indicators import DEFAULT_STATE
     from bobgym.labelers import dataset as ds
     from bobgym.labelers import trajectory
+    from bobgym.labelers.bob import DATA_DIR, ensure_dataset
+    from bobgym.labelers.indicators import Boundary
     from bobgym.labelers.report import MODELS, SPACING, Y, build_report
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    paths = {m: args.cache / f"{m}.parquet" for m in MODELS}
+    cache = args.cache or DATA_DIR
+    paths = {m: cache / f"{m}.parquet" for m in MODELS}
     sources = {m: f"{p} ({'reused' if p.exists() else 'computed'})" for m, p in paths.items()}
     boundaries = {}
     for m in MODELS:
         if not paths[m].exists():
             print(f"computing the {m} BoB into {paths[m]} ...", file=sys.stderr, flush=True)
-        boundaries[m] = boundary(m, paths[m], Y, SPACING, args.workers)
+        rows = ensure_dataset(m, paths[m], Y, SPACING, args.workers)
+        boundaries[m] = Boundary.from_rows(rows, Y)
 
     def recoveries(model: str) -> list:
         traj = ds.traj_path(paths[model])

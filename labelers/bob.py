@@ -207,6 +207,26 @@ def run_bob(
     return summarize(cfg, all_rows, time.perf_counter() - t0)
 
 
+#: where the commands keep and look for BoB datasets: ``runs/<model>.parquet``
+DATA_DIR = Path("runs")
+
+
+def default_dataset(model: str) -> Path:
+    """The default dataset path of ``model``'s BoB."""
+    return DATA_DIR / f"{model}.parquet"
+
+
+def ensure_dataset(
+    model: str, path: Path, y: float = 1.12, spacing: float = 0.02, workers: int = 1
+) -> list[dict]:
+    """The rows of ``model``'s BoB dataset at ``path`` (model hash checked), solved there first
+    (with ``y``, ``spacing`` and ``workers``) if it does not exist."""
+    path = Path(path)
+    if not path.exists():
+        run_bob(BobConfig(model=model, spacing=spacing, y=y), out=path, workers=workers)
+    return ds.load_dataset(path, model, model_hash(model)).to_pylist()
+
+
 def _grid_anchor(cfg: BobConfig, home: float) -> float:
     """Grid through the home COM x (paper: x0 = 0.001 m for the whole body, 0 for the LIP)."""
     return round(home, 6)

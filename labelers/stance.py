@@ -117,7 +117,8 @@ class StanceModel:
         self.q = q
         self.qd = jac @ self.rd
         self.qdd = jac @ self.rdd + ca.jacobian(self.qd, r) @ self.rd
-        self._full = ca.Function("stance", [r, self.rd, self.rdd], [q, self.qd, self.qdd])
+        #: (r, rd, rdd) -> MuJoCo (qpos, qvel, qacc)
+        self.to_mujoco = ca.Function("stance", [r, self.rd, self.rdd], [q, self.qd, self.qdd])
 
     def of_q(self, expr: ca.SX) -> ca.SX:
         """A kinematic expression of the full ``q`` rewritten in stance coordinates."""
@@ -186,7 +187,7 @@ class StanceModel:
     def full(self, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray | None = None) -> tuple:
         """Numeric MuJoCo ``(qpos, qvel, qacc)`` of one stance state."""
         rdd = np.zeros(self.nr) if rdd is None else rdd
-        return tuple(np.array(v).ravel() for v in self._full(r, rd, rdd))
+        return tuple(np.array(v).ravel() for v in self.to_mujoco(r, rd, rdd))
 
     def reduce(self, qpos: np.ndarray) -> np.ndarray:
         """Stance coordinates of a MuJoCo ``qpos`` (theta1 from the foot pitch)."""

@@ -52,8 +52,9 @@ def recovery(problem, row: dict, w: np.ndarray, substeps: int = 8) -> Recovery: 
     times = knot_times(row["horizon"], row["n_intervals"], row["mesh_power"])
     t, r, rd, rdd = spline(times, w, problem.nv, substeps)
     st, model = problem.stance, problem.model
-    o = {k: np.array(v) for k, v in problem._f.map(len(t))(r=r.T, rd=rd.T, rdd=rdd.T).items()}
-    full = st._full.map(len(t))(r.T, rd.T, rdd.T)
+    mapped = problem.quantities.map(len(t))(r=r.T, rd=rd.T, rdd=rdd.T)
+    o = {k: np.array(v) for k, v in mapped.items()}
+    full = st.to_mujoco.map(len(t))(r.T, rd.T, rdd.T)
     qpos, qvel, qacc = (np.array(v).T for v in full)
     tau = o["tau"].T
     ctrl = np.zeros((len(t), model.nu))

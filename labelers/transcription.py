@@ -236,14 +236,6 @@ class Transcription:
         self._warm: ca.Function | None = None
 
     # ------------------------------------------------------------------ helpers
-    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Split a decision vector into ``(q, qd, qdd)`` arrays of shape ``(N + 1, nv)``."""
-        return unpack(w, self.problem.nv)
-
-    def times(self) -> np.ndarray:
-        """Knot times (s)."""
-        return self.t.copy()
-
     def spline(self, w: np.ndarray, substeps: int) -> tuple[np.ndarray, ...]:
         """The solution's spline on a grid ``substeps`` times finer than the mesh (see
         :func:`spline`)."""

@@ -74,13 +74,14 @@ class WholeBodyProblem(BobProblem):
             "comv": st.com_vel,
             "trunk": pitch(st.of_q(rb.bodies[m.body("trunk").id].rot)),
         }
-        self._f = ca.Function(
+        #: (r, rd, rdd) -> ground reaction, COP, toe angle, joint torques, toe tip, COM, trunk pitch
+        self.quantities = ca.Function(
             "wb", [st.r, st.rd, st.rdd], list(outputs.values()), ["r", "rd", "rdd"], list(outputs)
         )
 
     # ------------------------------------------------------------------ constraints
     def path(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Constraints:
-        o = self._f(r=q, rd=qd, rdd=qdd)
+        o = self.quantities(r=q, rd=qd, rdd=qdd)
         c = Constraints()
         foot, mg = self.foot, self.mg
         fx, fy, px = o["fx"], o["fy"], o["px"]
@@ -107,7 +108,7 @@ class WholeBodyProblem(BobProblem):
         return c
 
     def initial(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, par: ca.SX) -> Constraints:
-        o = self._f(r=q, rd=qd, rdd=qdd)
+        o = self.quantities(r=q, rd=qd, rdd=qdd)
         c = Constraints()
         c.add("initial com x", o["com"][0] - par[0], 0.0, 0.0, tol=1e-5)
         c.add("initial com y", o["com"][2] - par[1], 0.0, 0.0, tol=1e-5)
@@ -120,7 +121,7 @@ class WholeBodyProblem(BobProblem):
         return c
 
     def final(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Constraints:
-        o = self._f(r=q, rd=qd, rdd=qdd)
+        o = self.quantities(r=q, rd=qd, rdd=qdd)
         c = Constraints()
         c.add("final com x", o["com"][0] - self._home_x, 0.0, 0.0, tol=1e-5)
         c.add("final com y", o["com"][2] - self.y_home, 0.0, 0.0, tol=1e-5)
@@ -132,7 +133,7 @@ class WholeBodyProblem(BobProblem):
         return c
 
     def com_state(self, q: ca.SX, qd: ca.SX) -> ca.SX:
-        o = self._f(r=q, rd=qd, rdd=ca.SX.zeros(self.nv))
+        o = self.quantities(r=q, rd=qd, rdd=ca.SX.zeros(self.nv))
         return ca.vertcat(o["com"][0], o["com"][2], o["comv"][0], o["comv"][2])
 
     def q_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -177,7 +178,7 @@ class WholeBodyProblem(BobProblem):
         the closest one).
         """
         r = ca.SX.sym("r", self.nv)
-        o = self._f(r=r, rd=ca.SX.zeros(self.nv), rdd=ca.SX.zeros(self.nv))
+        o = self.quantities(r=r, rd=ca.SX.zeros(self.nv), rdd=ca.SX.zeros(self.nv))
         nominal = np.zeros(self.nv)
         nominal[self.index("knee")] = 0.25
         nominal[self.index("ankle")] = -0.1

@@ -317,11 +317,12 @@ def benchmark(env_id: str) -> tuple[str, str, tuple[float, float]]:
 def load_region(env_id: str, path: Path | None = None) -> Region:
     """The BoB of ``env_id``'s model from ``path`` (default ``runs/<model>.parquet``)."""
     from bobgym.labelers import dataset as ds
+    from bobgym.labelers.bob import default_dataset
     from bobgym.labelers.indicators import Boundary
     from bobgym.models import model_hash
 
     model = benchmark(env_id)[0]
-    path = Path(path) if path is not None else Path("runs") / f"{model}.parquet"
+    path = Path(path) if path is not None else default_dataset(model)
     if not path.exists():
         raise ValueError(
             f"no BoB dataset at {path}: compute it with `bobgym bob --model {model} --out {path}` "
