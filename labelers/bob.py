@@ -183,8 +183,8 @@ def run_bob(
     done = {
         k: v for k, v in done.items() if v[0]["n_intervals"] == n and v[0]["mesh_power"] == power
     }
-    home = make_problem(cfg.model).home_x() if cfg.model != "lip" else 0.0
-    jobs = chains(cfg, _grid_anchor(cfg, home))
+    # the grid runs through the home COM x (paper: x0 = 0.001 m for the whole body, 0 for the LIP)
+    jobs = chains(cfg, round(make_problem(cfg.model).home_x(), 6))
     all_rows: list[dict] = []
     outs = str(out) if out is not None else None
     if workers == 1:
@@ -225,11 +225,6 @@ def ensure_dataset(
     if not path.exists():
         run_bob(BobConfig(model=model, spacing=spacing, y=y), out=path, workers=workers)
     return ds.load_dataset(path, model, model_hash(model)).to_pylist()
-
-
-def _grid_anchor(cfg: BobConfig, home: float) -> float:
-    """Grid through the home COM x (paper: x0 = 0.001 m for the whole body, 0 for the LIP)."""
-    return round(home, 6)
 
 
 def summarize(cfg: BobConfig, rows: list[dict], wall_s: float) -> dict:
