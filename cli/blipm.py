@@ -1,4 +1,5 @@
-"""``bobgym blipm``: the bLIPM paper's Fig. 5 runs (scenario, push sweep, constant force)."""
+"""``bobgym blipm``: the bLIPM paper's Fig. 5 runs (scenario, push sweep, constant force) and the
+push comparison of a trained agent with the reactive controller (``compare``)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,21 @@ import json
 from bobgym.cli import CLIError
 
 DEFAULT_TORQUES = tuple(range(150, 951, 50))
+BLIPM_ENVS = ("BLIPMStand-v0", "BLIPMWalk-v0")
+AGENT_HELP = (
+    "controller (the paper's reactive controller), pretrained (the agent shipped for --agent-env)"
+    " or a run directory / model zip (SB3 pickles: only files you trust)"
+)
+
+
+def _add_agent(parser, default: str) -> None:
+    parser.add_argument("--agent", default=default, metavar="AGENT", help=AGENT_HELP)
+    parser.add_argument(
+        "--agent-env",
+        default="BLIPMStand-v0",
+        metavar="ID",
+        help=f"env the agent was trained on: {' or '.join(BLIPM_ENVS)} (default BLIPMStand-v0)",
+    )
 
 
 def add_parser(subparsers) -> None:
@@ -36,7 +52,22 @@ def add_parser(subparsers) -> None:
     sweep.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     sweep.add_argument("--plot", metavar="PNG", help="save a Fig. 5B-style plot")
     sweep.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_agent(sweep, "controller")
     sweep.set_defaults(func=_push_sweep)
+
+    comp = sub.add_parser(
+        "compare",
+        help="an agent vs the reactive controller: max 100 ms push standing and walking",
+    )
+    _add_agent(comp, "pretrained")
+    comp.add_argument("--swing-torque-limit", type=float, default=None, metavar="NM")
+    comp.add_argument("--target-speed", type=float, default=1.25, metavar="M_S",
+                      help="walking speed of the walking pushes (default 1.25)")  # fmt: skip
+    comp.add_argument("--push-step", type=float, default=20.0, help="push grid step, %% bw")
+    comp.add_argument("--push-tol", type=float, default=1.0, help="refinement tolerance, %% bw")
+    comp.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    comp.add_argument("--json", action="store_true", help="print one JSON object")
+    comp.set_defaults(func=_compare)
 
     const = sub.add_parser("constant-force", help="Fig. 5C: max constant push / pull at 1.25 m/s")
     const.add_argument("--target-speed", type=float, default=1.25, metavar="M_S")
@@ -73,6 +104,14 @@ def _scenario(args: argparse.Namespace) -> int:
     return 0
 
 
+def _policy(args: argparse.Namespace):
+    from bobgym.training.blipm_agent import BLIPMPolicy
+
+    if args.agent_env not in BLIPM_ENVS:
+        raise CLIError(f"--agent-env must be one of {', '.join(BLIPM_ENVS)}, got {args.agent_env}")
+    return BLIPMPolicy(args.agent, args.agent_env)
+
+
 def _push_sweep(args: argparse.Namespace) -> int:
     from bobgym.training.blipm_experiments import plot_push_sweep, push_sweep
 
@@ -89,12 +128,14 @@ def _push_sweep(args: argparse.Namespace) -> int:
         args.speed_tol,
         workers=args.workers,
         progress=not args.json,
+        policy=_policy(args),
     )
     if args.plot:
         plot_push_sweep(rows, args.plot)
     if args.json:
-        print(json.dumps({"push_duration_s": 0.1, "rows": rows}))
+        print(json.dumps({"push_duration_s": 0.1, "agent": args.agent, "rows": rows}))
         return 0
+    print(f"agent: {args.agent}")
     print("tau_max N m | max push fwd % bw | max push back % bw | max steady speed m/s")
     for r in rows:
         print(
@@ -121,4 +162,51 @@ def _constant_force(args: argparse.Namespace) -> int:
         f"walking at {result['target_speed']} m/s: max constant push "
         f"{result['max_push_bw']:+.2f} % bw, max constant pull {result['max_pull_bw']:+.2f} % bw"
     )
+    return 0
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from bobgym.training.blipm_agent import BLIPMPolicy
+    from bobgym.training.blipm_experiments import compare
+
+    if args.swing_torque_limit is not None:
+        _positive("--swing-torque-limit", args.swing_torque_limit)
+    _positive("--push-step", args.push_step)
+    _positive("--push-tol", args.push_tol)
+    _positive("--workers", args.workers)
+    if not 0 < args.target_speed <= 2.5:
+        raise CLIError(f"--target-speed must lie in (0, 2.5] m/s, got {args.target_speed}")
+    policies = [_policy(args)]
+    if not policies[0].is_controller:  # the controller at 1 ms and at the agent's rate
+        policies.append(BLIPMPolicy())
+        if policies[0].frame_skip != 1:
+            policies.append(BLIPMPolicy(decision_steps=policies[0].frame_skip))
+    rows = compare(
+        policies,
+        args.swing_torque_limit,
+        args.target_speed,
+        args.push_step,
+        args.push_tol,
+        workers=args.workers,
+        progress=not args.json,
+    )
+    if args.json:
+        print(json.dumps({"push_duration_s": 0.1, "target_speed": args.target_speed, "rows": rows}))
+        return 0
+    print(
+        f"100 ms pushes, tau_max {rows[0]['tau_max']:.0f} N m; walking at {args.target_speed} m/s"
+    )
+    print("agent | stand fwd % bw (N s) | stand back | walk fwd | walk back | walking speed m/s")
+    for r in rows:
+        cells = [
+            f"{r[f'{k}_bw']:.1f} ({r[f'{k}_Ns']:.1f})"
+            for k in (
+                "max_standing_push_forward",
+                "max_standing_push_backward",
+                "max_walking_push_forward",
+                "max_walking_push_backward",
+            )
+        ]
+        speed = "fell" if r["walking_speed"] is None else f"{r['walking_speed']:.3f}"
+        print(" | ".join([r["agent"], *cells, speed]))
     return 0

@@ -2,11 +2,11 @@
 
 For each sampled COM position ``(x~, y~)`` on a grid of spacing ``s`` through the home COM x, the
 initial COM x-velocity is maximised and minimised (two NLPs, see
-:mod:`bobgym.labelers.transcription`). Four independent chains (direction max/min x side
-forward/backward) walk outward from the home position, each warm-starting from its last
-converged neighbour (retrying cold once on failure) and stopping after ``stop_after`` consecutive
-points without a valid value: the x-extent of the BoB is where no velocity is feasible. Chains run
-in separate processes (CasADi's IPOPT must not be run in threads).
+:mod:`bobgym.labelers.transcription`). Each direction is one job: a cold start at the home
+position, then two legs (forward, backward) walking outward from it, every point warm-started
+from its last converged neighbour (retried once on failure) and each leg stopping after
+``stop_after`` consecutive points without a valid value: the x-extent of the BoB is where no
+velocity is feasible. Jobs run in separate processes (CasADi's IPOPT must not be run in threads).
 """
 
 from __future__ import annotations
@@ -46,22 +46,19 @@ class BobConfig:
 
 #: transcription of each model (see docs/labeler.md): the LIP on a fine uniform mesh; the whole
 #: body on a mesh packed towards t = 0 with path constraints also at two interior points per
-#: interval and acceleration regularisation 1e-4. The flat foot converges fastest with IPOPT's
-#: limited-memory Hessian, the segmented foot's tanh switches need the exact one.
+#: interval, acceleration regularisation 1e-4, and IPOPT's exact Hessian with the constraint
+#: Jacobian and Hessian assembled from compiled per-point blocks.
 _WHOLE_BODY = {
     "n_intervals": 40,
     "interior_points": 2,
     "mesh_power": 2.0,
     "regularization": 1e-4,
     "tol": 1e-6,
-    "max_iter": 400,  # successful solves take 20-380 iterations; beyond the BoB IPOPT wanders
+    "max_iter": 400,  # successful solves take 3-600 iterations; beyond the BoB IPOPT wanders
     "expand": True,
+    "block_derivatives": True,
 }
-TRANSCRIPTION = {
-    "lip": {"n_intervals": 300},
-    "flat": {**_WHOLE_BODY, "ipopt": {"ipopt.hessian_approximation": "limited-memory"}},
-    "segmented": _WHOLE_BODY,
-}
+TRANSCRIPTION = {"lip": {"n_intervals": 300}, "flat": _WHOLE_BODY, "segmented": _WHOLE_BODY}
 DEFAULT_INTERVALS = {k: v["n_intervals"] for k, v in TRANSCRIPTION.items()}
 DEFAULT_RANGE = {"lip": (-1.3, 1.3), "flat": (-0.6, 0.6), "segmented": (-0.6, 0.6)}
 
@@ -78,18 +75,16 @@ def make_problem(name: str) -> BobProblem:
     return WholeBodyProblem(model, segmented=(name == "segmented"))
 
 
-def chains(cfg: BobConfig, home_x: float) -> list[tuple[str, list[float]]]:
-    """The four outward chains ``(direction, [x~...])`` of a sweep."""
+def chains(cfg: BobConfig, home_x: float) -> list[tuple[str, list[list[float]]]]:
+    """One job per direction: ``(direction, [forward x~..., backward x~...])``, both legs walking
+    outward from the home position (the forward leg starts there)."""
     lo, hi = cfg.x_range or DEFAULT_RANGE[cfg.model]
     s = cfg.spacing
     fwd = [round(home_x + k * s, 6) for k in range(int(np.floor((hi - home_x) / s)) + 1)]
     bwd = [round(home_x - k * s, 6) for k in range(1, int(np.floor((home_x - lo) / s)) + 1)]
     if cfg.max_points is not None:
         fwd, bwd = fwd[: cfg.max_points], bwd[: cfg.max_points]
-    out = []
-    for d in ("max", "min"):
-        out += [(d, fwd), (d, bwd)]
-    return [c for c in out if c[1]]
+    return [(d, [leg for leg in (fwd, bwd) if leg]) for d in ("max", "min")]
 
 
 def _row(cfg: BobConfig, x: float, direction: str, res, tr: Transcription) -> dict:  # noqa: ANN001
@@ -113,52 +108,59 @@ def _row(cfg: BobConfig, x: float, direction: str, res, tr: Transcription) -> di
 
 
 def run_chain(
-    cfg: BobConfig, direction: str, xs: list[float], out: str | None, done: dict
+    cfg: BobConfig, direction: str, legs: list[list[float]], out: str | None, done: dict
 ) -> list[dict]:
-    """Solve one chain in this process; write each finished point as a part file."""
+    """Solve one direction's legs in this process; write each finished point as a part file.
+
+    The first leg starts cold at its first point (home); every leg warm-starts each point from its
+    last converged neighbour, later legs from the first leg's first point.
+    """
     problem = make_problem(cfg.model)
     n = cfg.n_intervals or DEFAULT_INTERVALS[cfg.model]
     tr = Transcription(problem, **{**TRANSCRIPTION[cfg.model], "n_intervals": n})
     rows: list[dict] = []
-    w_prev: np.ndarray | None = None
-    lam_prev: tuple[np.ndarray, np.ndarray] | None = None
-    misses = 0
-    for x in xs:
-        k = (cfg.model, round(x, 4), round(cfg.y, 4), direction)
-        if k in done:  # resume: reuse the finished row (and its trajectory as warm start)
-            row, w = done[k]
+    origin: tuple = (None, None)  # (w, multipliers) of the first point, when it converged
+    for i, xs in enumerate(legs):
+        w_prev, lam_prev = origin if i else (None, None)
+        misses = 0
+        for j, x in enumerate(xs):
+            k = (cfg.model, round(x, 4), round(cfg.y, 4), direction)
+            if k in done:  # resume: reuse the finished row (and its trajectory as warm start)
+                row, w = done[k]
+                res = None
+            else:
+                res = _solve_point(tr, x, cfg.y, direction, w_prev, lam_prev)
+                row, w = _row(cfg, x, direction, res, tr), res.w
+                if out is not None:
+                    traj = {f: row[f] for f in ("model", "x", "y", "direction")}
+                    ds.write_part(Path(out), row, {**traj, "nv": problem.nv, "w": w.tolist()})
             rows.append(row)
-            misses = 0 if row["status"] == "ok" else misses + 1
             if row["status"] == "ok" and w is not None:
-                w_prev, lam_prev = np.asarray(w), None
-            if misses >= cfg.stop_after:
-                break
-            continue
-        res = tr.solve(x, cfg.y, direction, w_prev, lam_prev)
-        if res.status != "ok" and w_prev is not None:
-            cold = tr.solve(x, cfg.y, direction, None)
-            cold.solve_s += res.solve_s
-            cold.iterations += res.iterations
-            res = cold
-        row = _row(cfg, x, direction, res, tr)
-        rows.append(row)
-        if out is not None:
-            traj = {
-                "model": cfg.model,
-                "x": float(x),
-                "y": float(cfg.y),
-                "direction": direction,
-                "nv": problem.nv,
-                "w": res.w.tolist(),
-            }
-            ds.write_part(Path(out), row, traj)
-        if res.status == "ok":
-            w_prev, lam_prev, misses = res.w, res.multipliers, 0
-        else:
-            misses += 1
-            if misses >= cfg.stop_after:
-                break
+                w_prev = np.asarray(w)
+                lam_prev = res.multipliers if res is not None else None
+                misses = 0
+                if i == 0 and j == 0:
+                    origin = (w_prev, lam_prev)
+            else:
+                misses += 1
+                if misses >= cfg.stop_after:
+                    break
     return rows
+
+
+def _solve_point(tr: Transcription, x: float, y: float, direction: str, w_prev, lam_prev):  # noqa: ANN001, ANN202
+    """One BoB point, warm-started from a neighbour when there is one; a failed warm start is
+    retried once (monotone barrier from the neighbour's multipliers, else cold)."""
+    res = tr.solve(x, y, direction, w_prev, lam_prev)
+    if res.status == "ok" or w_prev is None:
+        return res
+    if lam_prev is not None:
+        retry = tr.solve(x, y, direction, w_prev, lam_prev, monotone=True)
+    else:
+        retry = tr.solve(x, y, direction, None)
+    retry.solve_s += res.solve_s
+    retry.iterations += res.iterations
+    return retry
 
 
 def run_bob(
@@ -188,15 +190,15 @@ def run_bob(
     all_rows: list[dict] = []
     outs = str(out) if out is not None else None
     if workers == 1:
-        for d, xs in jobs:
-            rs = run_chain(cfg, d, xs, outs, done)
+        for d, legs in jobs:
+            rs = run_chain(cfg, d, legs, outs, done)
             all_rows += rs
             if progress:
                 progress(len(rs))
     else:
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-            futs = [ex.submit(run_chain, cfg, d, xs, outs, done) for d, xs in jobs]
+            futs = [ex.submit(run_chain, cfg, d, legs, outs, done) for d, legs in jobs]
             for f in as_completed(futs):
                 rs = f.result()
                 all_rows += rs

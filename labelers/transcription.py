@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from bobgym.labelers.compiled import compiled
+
 DIRECTIONS = {"max": 1.0, "min": -1.0}
 JOINT_RANGE_TOL = 1e-4  # rad, re-check tolerance on the joint ranges between knots
 JOINT_RANGE_MARGIN = 5e-4  # rad, the NLP keeps the knots this far inside the joint ranges
@@ -36,6 +38,9 @@ WARM_START = {
     "ipopt.warm_start_slack_bound_frac": 1e-6,
     "ipopt.warm_start_mult_bound_push": 1e-6,
 }
+#: and from a neighbouring BoB point's solution: the adaptive barrier update takes 5-20x fewer
+#: iterations there than the monotone one (but stalls after a cold start's restricted stage)
+NEIGHBOUR = {"ipopt.mu_strategy": "adaptive"}
 
 
 @dataclass
@@ -135,7 +140,10 @@ class Transcription:
     """The NLP of one BoB point, built once per problem and mesh, solved for many points.
 
     Knot times are ``t_k = T (k / N) ** mesh_power``: a power above 1 packs knots into the first
-    part of the horizon, where the extreme initial velocity is arrested.
+    part of the horizon, where the extreme initial velocity is arrested. With
+    ``block_derivatives`` IPOPT gets the constraint Jacobian and the exact Lagrangian Hessian
+    assembled from compiled per-point blocks (:meth:`_jacobian`, :meth:`_hessian`) instead of
+    CasADi's sweeps over the whole graph: 2x and 20x faster for the whole-body models.
     """
 
     def __init__(
@@ -150,6 +158,7 @@ class Transcription:
         tol: float = 1e-8,
         expand: bool = False,
         ipopt: dict | None = None,
+        block_derivatives: bool = False,
     ) -> None:
         if n_intervals < 2 or mesh_power < 1.0 or interior_points < 0:
             raise ValueError("need n_intervals >= 2, mesh_power >= 1 and interior_points >= 0")
@@ -159,6 +168,7 @@ class Transcription:
         self.t = knot_times(problem.horizon, n_intervals, mesh_power)
         self.h = np.diff(self.t)
         self.substeps = recheck_substeps
+        self.interior_points = interior_points
         nv = problem.nv
         q, qd, qdd = ca.SX.sym("q", nv), ca.SX.sym("qd", nv), ca.SX.sym("qdd", nv)
         pc = problem.path(q, qd, qdd)
@@ -222,6 +232,12 @@ class Transcription:
         self.ubw = np.tile(np.concatenate([ubq_nlp, inf, inf]), n1)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         nlp = {"x": w, "p": par, "f": objective, "g": ca.vertcat(*g)}
+        if block_derivatives:
+            ipopt = {
+                **(ipopt or {}),
+                "jac_g": self._jacobian(w, par, g, len(pc.lb)),
+                "hess_lag": self._hessian(len(pc.lb), regularization),
+            }
         opts = {
             "expand": expand,
             "print_time": False,
@@ -232,8 +248,123 @@ class Transcription:
             **(ipopt or {}),
         }
         self.solver = ca.nlpsol("bob", "ipopt", nlp, opts)
-        self._warm_args = (nlp, {**opts, **WARM_START})
-        self._warm: ca.Function | None = None
+        self._nlp_opts = (nlp, opts)
+        self._solvers: dict[str, ca.Function] = {}
+
+    def _jacobian(self, w: ca.MX, par: ca.MX, g: list[ca.MX], nc: int) -> ca.Function:
+        """Constraints and their Jacobian, assembled from per-point blocks.
+
+        ``g`` is the constructor's list: knot equations (two parts), path constraints at the
+        knots, then per interior point its path constraints and joint ranges, then the initial
+        and final constraints. Knot equations and joint ranges are linear (their Jacobian is a
+        constant); a path block is compiled to C.
+        """
+        nv, n, n1, ip = self.problem.nv, self.n, self.n + 1, self.interior_points
+        nz = 3 * nv
+        z = ca.SX.sym("z", nz)
+        q, qd, qdd = z[:nv], z[nv : 2 * nv], z[2 * nv :]
+        block = compiled(
+            ca.Function("bob_jac_block", [z], [ca.jacobian(self._path(q, qd, qdd), z)])
+        )
+        pin = ca.SX.sym("pin", 4)
+        jic = ca.Function("jic", [z, pin], [ca.jacobian(self._ic(q, qd, qdd, pin[:3]), z)])
+        jfc = ca.Function("jfc", [z], [ca.jacobian(self._fc(q, qd, qdd), z)])
+
+        def constant(expr: ca.MX) -> ca.DM:
+            return ca.Function("jl", [w], [ca.jacobian(expr, w)])(np.zeros(w.shape[0]))
+
+        zs = ca.reshape(w, nz, n1)
+        rows = [constant(g[0]), constant(g[1])]
+        rows.append(ca.diagcat(*ca.horzsplit(block.map(n1)(zs), nz)))
+        h = ca.DM(self.h).T
+        hk, jb = ca.SX.sym("h"), ca.SX.sym("J", nc, nz)
+        for j in range(1, ip + 1):
+            frac = j / (ip + 1)
+            project = ca.Function(
+                f"proj{j}", [jb, hk], [ca.mtimes(jb, _interior_map(nv, hk, frac))]
+            )
+            halves = ca.horzsplit(project.map(n)(block.map(n)(self._interior(zs, frac)), h), nz)
+            left = ca.horzcat(ca.diagcat(*halves[0::2]), ca.MX(nc * n, nz))
+            right = ca.horzcat(ca.MX(nc * n, nz), ca.diagcat(*halves[1::2]))
+            rows += [left + right, constant(g[2 + 2 * j])]
+        rows.append(ca.horzcat(jic(zs[:, 0], par), ca.MX(g[-2].shape[0], nz * n)))
+        rows.append(ca.horzcat(ca.MX(g[-1].shape[0], nz * n), jfc(zs[:, -1])))
+        return ca.Function(
+            "jac_g", [w, par], [ca.vertcat(*g), ca.vertcat(*rows)], ["x", "p"], ["g", "jac_g_x"]
+        )
+
+    def _hessian(self, nc: int, regularization: float) -> ca.Function:
+        """Upper triangle of the Lagrangian's exact Hessian, assembled from per-point blocks.
+
+        The knot equations and joint ranges are linear, so the Hessian is the sum of one
+        ``3 nv`` block per knot (path constraints, regularisation, and the initial or final
+        constraints and objective at the ends) and one ``6 nv`` block per interval (path
+        constraints at its interior points, which are linear in the interval's two knots). The
+        per-point block is compiled to C (:func:`~bobgym.labelers.compiled.compiled`).
+        """
+        nv, n, n1, ip = self.problem.nv, self.n, self.n + 1, self.interior_points
+        nz = 3 * nv
+        z, lam, c, sig = ca.SX.sym("z", nz), ca.SX.sym("lam", nc), ca.SX.sym("c"), ca.SX.sym("s")
+        lag = ca.dot(lam, self._path(z[:nv], z[nv : 2 * nv], z[2 * nv :]))
+        qdd2 = ca.diag(ca.vertcat(ca.DM.zeros(2 * nv), 2 * ca.DM.ones(nv)))
+        block = ca.Function(
+            "bob_hess_block", [z, lam, c, sig], [ca.hessian(lag, z)[0] + sig * c * qdd2]
+        )
+        block = compiled(block)
+        par = ca.SX.sym("par", 4)
+        lic, lfc = ca.SX.sym("lic", self.ic_lb.shape[0]), ca.SX.sym("lfc", self.fc_lb.shape[0])
+        q, qd, qdd = z[:nv], z[nv : 2 * nv], z[2 * nv :]
+        l0 = -sig * par[3] * self._com(q, qd)[2] + ca.dot(lic, self._ic(q, qd, qdd, par[:3]))
+        first = ca.Function("h0", [z, par, sig, lic], [ca.hessian(l0, z)[0]])
+        last = ca.Function("hN", [z, lfc], [ca.hessian(ca.dot(lfc, self._fc(q, qd, qdd)), z)[0]])
+
+        w = ca.MX.sym("w", nz * n1)
+        par_mx, lam_f = ca.MX.sym("p", 4), ca.MX.sym("lam_f")
+        lam_g = ca.MX.sym("lam_g", self.lbg.shape[0])
+        zs = ca.reshape(w, nz, n1)
+        off = 2 * nv * n  # knot equations: linear
+        lam_knots = ca.reshape(lam_g[off : off + nc * n1], nc, n1)
+        off += nc * n1
+        lbq, ubq = self.problem.q_bounds()
+        n_limited = int(np.sum(np.isfinite(lbq) | np.isfinite(ubq)))
+        h, zero = ca.DM(self.h).T, ca.DM.zeros(1, n)
+        hk, hb = ca.SX.sym("h"), ca.SX.sym("H", nz, nz)
+        inter = ca.MX(2 * nz, 2 * nz * n)
+        for j in range(1, ip + 1):
+            lam_j = ca.reshape(lam_g[off : off + nc * n], nc, n)
+            off += nc * n + n_limited * n  # then the joint ranges there: linear
+            frac = j / (ip + 1)
+            p = _interior_map(nv, hk, frac)
+            cong = ca.Function(f"cong{j}", [hb, hk], [ca.mtimes([p.T, hb, p])])
+            inter += cong.map(n)(block.map(n)(self._interior(zs, frac), lam_j, zero, zero), h)
+        nic = self.ic_lb.shape[0]
+        lam_ic, lam_fc = lam_g[off : off + nic], lam_g[off + nic :]
+        weights = ca.DM(np.append(regularization * self.h, 0.0)).T
+        knots = ca.horzsplit(block.map(n1)(zs, lam_knots, weights, ca.repmat(lam_f, 1, n1)), nz)
+        knots[0] += first(zs[:, 0], par_mx, lam_f, lam_ic)
+        knots[-1] += last(zs[:, -1], lam_fc)
+        hess = ca.diagcat(*knots)
+        if ip:  # interval blocks overlap their neighbours: place even and odd ones apart
+            blocks = ca.horzsplit(inter, 2 * nz)
+            for start in (0, 1):
+                part = blocks[start::2]
+                rest = nz * n1 - nz * start - 2 * nz * len(part)
+                pads = [ca.MX(nz, nz)] * start + part + ([ca.MX(rest, rest)] if rest else [])
+                hess += ca.diagcat(*pads)
+        return ca.Function(
+            "hess_lag",
+            [w, par_mx, lam_f, lam_g],
+            [ca.triu(hess)],
+            ["x", "p", "lam_f", "lam_g"],
+            ["triu_hess_gamma_x_x"],
+        )
+
+    def _interior(self, zs: ca.MX, frac: float) -> ca.MX:
+        """Spline states ``(q, qd, qdd)`` at ``frac`` of every interval (columns)."""
+        nv = self.problem.nv
+        h = ca.repmat(ca.DM(self.h).T, nv, 1)
+        q, qd, qdd = zs[:nv, :], zs[nv : 2 * nv, :], zs[2 * nv :, :]
+        return ca.vertcat(*_spline_at(q[:, :-1], qd[:, :-1], qdd[:, :-1], qdd[:, 1:], h, frac))
 
     # ------------------------------------------------------------------ helpers
     def spline(self, w: np.ndarray, substeps: int) -> tuple[np.ndarray, ...]:
@@ -300,11 +431,13 @@ class Transcription:
         direction: str,
         w0: np.ndarray | None,
         multipliers: tuple[np.ndarray, np.ndarray] | None = None,
+        monotone: bool = False,
     ) -> PointResult:
         """Extreme initial COM x-velocity (``direction`` 'max' or 'min') from COM ``(x, y)``.
 
         ``w0`` warm-starts the primal variables (default: the problem's guess); with
-        ``multipliers`` too, IPOPT warm-starts from them (a neighbour's solution).
+        ``multipliers`` too, IPOPT warm-starts from them (a neighbour's solution), with the
+        adaptive barrier update unless ``monotone``.
         """
         if direction not in DIRECTIONS:
             raise ValueError(f"direction must be 'max' or 'min', not {direction!r}")
@@ -315,18 +448,26 @@ class Transcription:
             pinned = self.problem.pinned_bounds()
             if pinned is not None:  # two-stage cold start: a restricted problem first
                 first = self._run(self.solver, par, w0, None, self._bounds(*pinned))
-                second = self._run(self._warm_solver(), par, first[0], first[1], None)
+                second = self._run(self._warm_solver("restart"), par, first[0], first[1], None)
                 w, lam, ret = second[:3]
                 dt, iters = first[3] + second[3], first[4] + second[4]
                 return self._result(par, w, lam, ret, dt, iters)
-        solver = self.solver if multipliers is None else self._warm_solver()
+        if multipliers is None:
+            solver = self.solver
+        else:
+            solver = self._warm_solver("restart" if monotone else "neighbour")
         w, lam, ret, dt, iters = self._run(solver, par, w0, multipliers, None)
         return self._result(par, w, lam, ret, dt, iters)
 
-    def _warm_solver(self) -> ca.Function:
-        if self._warm is None:
-            self._warm = ca.nlpsol("bob_warm", "ipopt", *self._warm_args)
-        return self._warm
+    def _warm_solver(self, kind: str) -> ca.Function:
+        """IPOPT warm-started with the monotone ('restart') or adaptive ('neighbour') barrier."""
+        if kind not in self._solvers:
+            nlp, opts = self._nlp_opts
+            extra = NEIGHBOUR if kind == "neighbour" else {}
+            self._solvers[kind] = ca.nlpsol(
+                f"bob_{kind}", "ipopt", nlp, {**opts, **WARM_START, **extra}
+            )
+        return self._solvers[kind]
 
     def _bounds(self, lbq: np.ndarray, ubq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Decision-vector bounds with the given ``q`` bounds at every knot."""
@@ -399,6 +540,14 @@ def spline(times: np.ndarray, w: np.ndarray, nv: int, substeps: int) -> tuple[np
     qds.append(vk)
     qdds.append(qdd[-1])
     return np.array(ts), np.array(qs), np.array(qds), np.array(qdds)
+
+
+def _interior_map(nv: int, h: ca.SX, frac: float) -> ca.SX:
+    """The (linear) map from an interval's two knot states ``(z_k, z_k+1)`` to its spline state
+    at ``frac``, for an interval of length ``h``."""
+    zz = ca.SX.sym("zz", 6 * nv)
+    zi = ca.vertcat(*_spline_at(zz[:nv], zz[nv : 2 * nv], zz[2 * nv : 3 * nv], zz[-nv:], h, frac))
+    return ca.jacobian(zi, zz)
 
 
 def _spline_at(q, qd, a0, a1, h, frac):  # noqa: ANN001, ANN202 - numpy or CasADi alike

@@ -5,10 +5,14 @@
 * :func:`push_sweep`: Fig. 5B, the largest 100 ms push survived while standing and the largest
   steady walking speed, versus the swing torque limit tau_max;
 * :func:`constant_force_limits`: Fig. 5C, the largest constant push and pull compensated while
-  walking at 1.25 m/s.
+  walking at 1.25 m/s;
+* :func:`max_walking_push` and :func:`compare`: the largest 100 ms push survived while walking
+  at 1.25 m/s, and the standing / walking push limits of several policies side by side.
 
-All runs use the controller at the physics rate (``frame_skip=1``, 1 kHz) and exact (noise-free)
-starting states, so every number is deterministic.
+The push experiments take a ``policy`` (:class:`bobgym.training.blipm_agent.BLIPMPolicy`): the
+reactive controller (the default, at the physics rate, ``frame_skip=1``, 1 kHz) or a trained
+agent (deterministic actions at its training rate), with the same pushes, onsets and recovery
+rules. Starting states are exact (noise-free), so every number is deterministic.
 """
 
 from __future__ import annotations
@@ -22,7 +26,14 @@ import numpy as np
 
 from bobgym.envs.base import ForcePulse
 from bobgym.envs.blipm import BLIPMStandEnv, BLIPMWalkEnv
+from bobgym.training.blipm_agent import BLIPMPolicy
 from bobgym.training.blipm_controller import ReactiveBalanceController
+
+CONTROLLER = BLIPMPolicy()
+#: the walking push protocol (:func:`survives_walking_push`): v* m/s, push onset s, run length s
+WALKING_PUSH_SPEED = 1.25
+WALKING_PUSH_ONSET = 3.0
+WALKING_PUSH_RUN = 10.0
 
 #: Fig. 5A: (time s, v* m/s) and (onset s, % body weight, duration s)
 SCENARIO_SPEEDS = ((1.5, 0.0), (9.0, 1.5))
@@ -223,6 +234,11 @@ def _refine(survives: Callable[[float], bool], low: float, high: float, tol: flo
     return low
 
 
+def _run(env, policy: BLIPMPolicy | None, duration: float, options: dict) -> Trajectory:
+    controller = None if policy is None or policy.is_controller else policy(env)
+    return run_controlled(env, duration, options, controller=controller)
+
+
 def survives_standing_push(
     percent_bw: float,
     swing_torque_limit: float | None,
@@ -230,23 +246,30 @@ def survives_standing_push(
     onset: float = 0.5,
     horizon: float = 5.0,
     stance_length: float = 0.9,
+    policy: BLIPMPolicy | None = None,
 ) -> bool:
     """True if the standing model (v* = 0, mass at mid-stance at rest) recovers from the push:
-    no fall for ``horizon`` s after it and standing in double support through the last 1 s.
-    Swaying in double support counts as standing (Sec. II); a model that is still stepping, or
-    runs away at ~4 m/s without falling, does not."""
+    no fall for ``horizon`` s after it and standing in double support through the last 1 s (no
+    lift-off or touch-down event in it, and every sample in double support). Swaying in double
+    support counts as standing (Sec. II); a model that is still stepping, or runs away at ~4 m/s
+    without falling, does not. ``policy``: the reactive controller by default."""
+    policy = policy or CONTROLLER
     env = BLIPMStandEnv(
-        frame_skip=1, swing_torque_limit=swing_torque_limit, stance_length=stance_length
+        frame_skip=policy.frame_skip,
+        swing_torque_limit=swing_torque_limit,
+        stance_length=stance_length,
     )
     half = stance_length / 2
     options = {
         "pushes": [pulse_bw(env.params, percent_bw, duration, onset)],
         "initial_state": {"phase": "double", "x": 0.0, "v": 0.0, "feet": (-half, half)},
     }
-    traj = run_controlled(env, onset + duration + horizon, options)
+    traj = _run(env, policy, onset + duration + horizon, options)
     env.close()
-    last = traj.time >= traj.time[-1] - 1.0
-    return not traj.fell and bool(traj.double_support[last].all())
+    start = traj.time[-1] - 1.0
+    last = traj.time >= start
+    stepped = any(e["type"] in ("liftoff", "touchdown") and e["t"] >= start for e in traj.events)
+    return not traj.fell and not stepped and bool(traj.double_support[last].all())
 
 
 def walks_steadily(
@@ -255,18 +278,38 @@ def walks_steadily(
     duration: float = 10.0,
     tolerance: float = 0.05,
     constant_force: float = 0.0,
+    pushes: Sequence[ForcePulse] = (),
+    policy: BLIPMPolicy | None = None,
 ) -> bool:
     """True if, started upright at ``target_speed``, the model walks ``duration`` s without a
-    fall and its mean speed over the last 4 s is within ``tolerance`` (relative) of v*."""
+    fall and its mean speed over the last 4 s is within ``tolerance`` (relative) of v*.
+    ``policy``: the reactive controller by default."""
+    speed = walking_speed(
+        target_speed, swing_torque_limit, duration, constant_force, pushes, policy
+    )
+    return speed is not None and abs(speed - target_speed) <= tolerance * abs(target_speed)
+
+
+def walking_speed(
+    target_speed: float,
+    swing_torque_limit: float | None,
+    duration: float = 10.0,
+    constant_force: float = 0.0,
+    pushes: Sequence[ForcePulse] = (),
+    policy: BLIPMPolicy | None = None,
+) -> float | None:
+    """Mean speed (m/s) over the last 4 s of a ``duration`` s walk started upright at
+    ``target_speed`` (None if the model falls)."""
+    policy = policy or CONTROLLER
     env = BLIPMWalkEnv(
-        frame_skip=1,
+        frame_skip=policy.frame_skip,
         swing_torque_limit=swing_torque_limit,
         random_pushes=False,
         max_target_speed=max(10.0, abs(target_speed)),
     )
     options = {
         "target_speed": target_speed,
-        "pushes": [],
+        "pushes": list(pushes),
         "constant_force": constant_force,
         "initial_state": {
             "phase": "single",
@@ -276,13 +319,36 @@ def walks_steadily(
             "stance": "left",
         },
     }
-    traj = run_controlled(env, duration, options)
+    traj = _run(env, policy, duration, options)
     env.close()
     if traj.fell:
-        return False
+        return None
     window = traj.time >= traj.time[-1] - 4.0
-    mean = (traj.x[window][-1] - traj.x[window][0]) / (traj.time[window][-1] - traj.time[window][0])
-    return abs(mean - target_speed) <= tolerance * abs(target_speed)
+    return float(
+        (traj.x[window][-1] - traj.x[window][0]) / (traj.time[window][-1] - traj.time[window][0])
+    )
+
+
+def survives_walking_push(
+    percent_bw: float,
+    swing_torque_limit: float | None,
+    target_speed: float = WALKING_PUSH_SPEED,
+    duration: float = 0.1,
+    onset: float = WALKING_PUSH_ONSET,
+    run: float = WALKING_PUSH_RUN,
+    tolerance: float = 0.20,
+    policy: BLIPMPolicy | None = None,
+) -> bool:
+    """True if, walking at ``target_speed`` (started upright, as :func:`walks_steadily`), the
+    model recovers from a ``duration`` s push of ``percent_bw`` % bw (+ forward) at ``onset``:
+    no fall in the ``run`` s and the mean speed of the last 4 s within ``tolerance`` (20 %,
+    the constant-force criterion; our choice, the paper gives none) of v*."""
+    env = BLIPMWalkEnv(frame_skip=1, random_pushes=False)
+    push = pulse_bw(env.params, percent_bw, duration, onset)
+    env.close()
+    return walks_steadily(
+        target_speed, swing_torque_limit, run, tolerance, pushes=[push], policy=policy
+    )
 
 
 def _grid_then_bisect(
@@ -308,28 +374,63 @@ def max_standing_push(
     high: float = 400.0,
     step: float = 20.0,
     tol: float = 1.0,
+    policy: BLIPMPolicy | None = None,
 ) -> float:
     """Largest 100 ms standing push (% bw) survived in ``direction`` (+1/-1) with every smaller
     grid push (``step`` % bw) survived too (:func:`_grid_then_bisect`)."""
     return _grid_then_bisect(
-        lambda bw: survives_standing_push(direction * bw, swing_torque_limit), step, high, tol
+        lambda bw: survives_standing_push(direction * bw, swing_torque_limit, policy=policy),
+        step,
+        high,
+        tol,
+    )
+
+
+def max_walking_push(
+    swing_torque_limit: float | None,
+    direction: float,
+    target_speed: float = WALKING_PUSH_SPEED,
+    high: float = 400.0,
+    step: float = 20.0,
+    tol: float = 1.0,
+    policy: BLIPMPolicy | None = None,
+) -> float:
+    """Largest 100 ms push (% bw) in ``direction`` (+1 forward / -1 backward) survived while
+    walking at ``target_speed`` (:func:`survives_walking_push`), grid scan then bisection; 0 if
+    the model does not even walk unpushed."""
+    if not survives_walking_push(0.0, swing_torque_limit, target_speed, policy=policy):
+        return 0.0
+    return _grid_then_bisect(
+        lambda bw: survives_walking_push(
+            direction * bw, swing_torque_limit, target_speed, policy=policy
+        ),
+        step,
+        high,
+        tol,
     )
 
 
 def max_steady_speed(
-    swing_torque_limit: float | None, high: float = 4.0, tol: float = 0.02
+    swing_torque_limit: float | None,
+    high: float = 4.0,
+    tol: float = 0.02,
+    policy: BLIPMPolicy | None = None,
 ) -> float:
     """Largest target speed (m/s) walked steadily (see :func:`walks_steadily`), by bisection."""
-    return _bisect(lambda v: walks_steadily(v, swing_torque_limit), 0.05, high, tol)
+    return _bisect(lambda v: walks_steadily(v, swing_torque_limit, policy=policy), 0.05, high, tol)
 
 
-def _sweep_row(args: tuple[float, float, float, float]) -> dict:
-    tau, push_step, push_tol, speed_tol = args
+def _sweep_row(args: tuple) -> dict:
+    tau, push_step, push_tol, speed_tol, policy = args
     return {
         "tau_max": tau,
-        "max_push_forward_bw": max_standing_push(tau, +1.0, step=push_step, tol=push_tol),
-        "max_push_backward_bw": max_standing_push(tau, -1.0, step=push_step, tol=push_tol),
-        "max_steady_speed": max_steady_speed(tau, tol=speed_tol),
+        "max_push_forward_bw": max_standing_push(
+            tau, +1.0, step=push_step, tol=push_tol, policy=policy
+        ),
+        "max_push_backward_bw": max_standing_push(
+            tau, -1.0, step=push_step, tol=push_tol, policy=policy
+        ),
+        "max_steady_speed": max_steady_speed(tau, tol=speed_tol, policy=policy),
     }
 
 
@@ -362,15 +463,70 @@ def push_sweep(
     speed_tol: float = 0.02,
     workers: int = 1,
     progress: bool = False,
+    policy: BLIPMPolicy | None = None,
 ) -> list[dict]:
     """Fig. 5B: for each swing torque limit (N m), the largest 100 ms standing push survived in
     both directions (% bw; grid scan in ``push_step`` then bisection to ``push_tol``) and the
-    largest steady walking speed (m/s, bisection to ``speed_tol``)."""
-    items = [(float(t), push_step, push_tol, speed_tol) for t in torque_limits]
+    largest steady walking speed (m/s, bisection to ``speed_tol``), under ``policy`` (the
+    reactive controller by default)."""
+    items = [(float(t), push_step, push_tol, speed_tol, policy) for t in torque_limits]
     for tau, *_ in items:
         if not math.isfinite(tau) or tau <= 0:
             raise ValueError(f"torque limits must be positive, got {tau}")
     return _map(_sweep_row, items, workers, progress, "push sweep")
+
+
+def _compare_item(args: tuple) -> float | None:
+    kind, policy, tau, direction, target_speed, push_step, push_tol = args
+    if kind == "stand":
+        return max_standing_push(tau, direction, step=push_step, tol=push_tol, policy=policy)
+    if kind == "walk":
+        return max_walking_push(
+            tau, direction, target_speed, step=push_step, tol=push_tol, policy=policy
+        )
+    return walking_speed(target_speed, tau, WALKING_PUSH_RUN, policy=policy)
+
+
+def compare(
+    policies: Sequence[BLIPMPolicy],
+    swing_torque_limit: float | None = None,
+    target_speed: float = WALKING_PUSH_SPEED,
+    push_step: float = 20.0,
+    push_tol: float = 1.0,
+    workers: int = 1,
+    progress: bool = False,
+) -> list[dict]:
+    """For each policy, on the same pushes: the largest 100 ms standing push survived forward
+    and backward (:func:`max_standing_push`), the largest 100 ms push survived forward and
+    backward while walking at ``target_speed`` (:func:`max_walking_push`), both in % bw and N s,
+    and the mean speed of an unpushed 10 s walk (last 4 s; None after a fall)."""
+    env = BLIPMWalkEnv(frame_skip=1, random_pushes=False, swing_torque_limit=swing_torque_limit)
+    weight, tau = env.params.weight, env.params.swing_torque_limit
+    env.close()
+    jobs = [
+        ("stand", +1.0, "max_standing_push_forward"),
+        ("stand", -1.0, "max_standing_push_backward"),
+        ("walk", +1.0, "max_walking_push_forward"),
+        ("walk", -1.0, "max_walking_push_backward"),
+        ("speed", 0.0, "walking_speed"),
+    ]
+    items = [
+        (kind, policy, swing_torque_limit, direction, target_speed, push_step, push_tol)
+        for policy in policies
+        for kind, direction, _ in jobs
+    ]
+    values = _map(_compare_item, items, workers, progress, "push comparison")
+    rows = []
+    for k, policy in enumerate(policies):
+        row = {"agent": policy.label, "frame_skip": policy.frame_skip, "tau_max": tau}
+        for (kind, _, name), value in zip(jobs, values[k * len(jobs) :], strict=False):
+            if kind == "speed":
+                row[name] = value
+            else:
+                row[f"{name}_bw"] = value
+                row[f"{name}_Ns"] = round(value / 100.0 * weight * 0.1, 4)  # a 100 ms pulse
+        rows.append(row)
+    return rows
 
 
 def survives_constant_force(

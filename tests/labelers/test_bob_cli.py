@@ -64,7 +64,7 @@ def test_json_output_and_files(tmp_path, capsys) -> None:
 def test_resume_skips_finished_rows(tmp_path) -> None:
     out = tmp_path / "lip.parquet"
     cfg = BobConfig(model="lip", spacing=0.3)
-    run_chain(cfg, "max", [0.0, 0.3], str(out), {})  # as if killed after two points
+    run_chain(cfg, "max", [[0.0, 0.3]], str(out), {})  # as if killed after two points
     first = {ds.key(r): r["solve_s"] for r in ds.read_all(out, "lip", model_hash("lip"))[0]}
     assert len(first) == 2
     res = run_bob(cfg, out=out)

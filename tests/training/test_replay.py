@@ -17,7 +17,7 @@ from bobgym.training.replay import OUTSIDE_SCALE, Replayer, replay_dataset
 def dataset(tmp_path_factory):
     """The home point of the flat-foot BoB (both directions, ~15 s)."""
     path = tmp_path_factory.mktemp("bob") / "flat.parquet"
-    run_bob(BobConfig(model="flat", spacing=0.04, max_points=1), out=path)
+    run_bob(BobConfig(model="flat", spacing=0.04, max_points=1, x_range=(0.0, 0.6)), out=path)
     return path
 
 

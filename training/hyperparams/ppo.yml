@@ -28,3 +28,17 @@ FlatFootStand-v0: *standing
 LIPStand-v0:
   <<: *standing
   n_timesteps: !!float 3e5
+
+# bLIPM (issue 6): the standing settings; 2-D action, 8-D observation, 10 ms env steps. The
+# env's default speed cost (1.0) makes staying up after a large push score below falling
+# (1 - (v - v*)^2 < 0 once |v - v*| > 1 m/s, and a 150 % bw, 100 ms push adds 1.47 m/s), so
+# the cost is cut to 0.25 (break-even at 2 m/s). The step budgets fit ~12 min on 2 cores.
+BLIPMStand-v0: &blipm
+  <<: *standing
+  n_timesteps: !!float 7e5
+  gamma: 0.995
+  env_kwargs: {speed_cost_weight: 0.25}
+
+BLIPMWalk-v0:
+  <<: *blipm
+  n_timesteps: !!float 6e5
