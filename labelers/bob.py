@@ -149,10 +149,12 @@ def run_chain(
 
 
 def _solve_point(tr: Transcription, x: float, y: float, direction: str, w_prev, lam_prev):  # noqa: ANN001, ANN202
-    """One BoB point, warm-started from a neighbour when there is one; a failed warm start is
-    retried once (monotone barrier from the neighbour's multipliers, else cold)."""
+    """One BoB point, warm-started from a neighbour when there is one. A warm start that fails
+    other than by IPOPT's local infeasibility is retried once (monotone barrier from the
+    neighbour's multipliers, else cold): in the sweeps of docs/labeler.md retries rescued 5 of 10
+    points after ``max_iter`` or a failed re-check and none of 12 after ``infeasible``."""
     res = tr.solve(x, y, direction, w_prev, lam_prev)
-    if res.status == "ok" or w_prev is None:
+    if res.status in ("ok", "infeasible") or w_prev is None:
         return res
     if lam_prev is not None:
         retry = tr.solve(x, y, direction, w_prev, lam_prev, monotone=True)
