@@ -15,10 +15,10 @@ The protocol (docs/training.md has the full text and the reasons for each number
    within the x-extent where both extremes were solved and ``v_min(x) <= xdot <= v_max(x)``
    (linear interpolation between samples); the signed margin is ``min(xdot - v_min, v_max -
    xdot)`` (none outside the x-extent).
-4. **Run.** The agent acts from t = 0 until the model rests (COM speed below ``rest_speed`` for
-   ``rest_time``), the env terminates (a fall or a stance change, the env's own rules) or
-   ``horizon`` s after the pulse. **Recovered** = at rest, never terminated, COM height at least
-   ``upright`` times its initial height.
+4. **Run.** The agent acts from t = 0 until the model settles (COM speed below ``rest.speed`` for
+   ``rest.duration``, :class:`bobgym.envs.rest.RestRule`), the env terminates (a fall or a stance
+   change, the env's own rules) or ``horizon`` s after the pulse. **Recovered** = settled, never
+   terminated, COM height at least ``rest.height`` times its initial height (upright rest).
 5. **Scores.** ``coverage`` = recovered fraction of the inside states, ``excess`` = recovered
    fraction of the outside states; the largest survivable impulse each way at the home posture:
    scan the magnitude grid upward to its first failure, then bisect to ``impulse_tol``.
@@ -36,6 +36,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+
+from bobgym.envs.rest import RestRule, RestTracker
 
 #: env id -> (BoB model, lean coordinate, its search bracket in the coordinate's unit)
 BENCHMARKS: dict[str, tuple[str, str, tuple[float, float]]] = {
@@ -55,9 +57,7 @@ class Protocol:
     n_magnitudes: int = 20  # per direction
     beyond: float = 0.3  # the grid reaches (1 + beyond) x the BoB's velocity range
     horizon: float = 5.0  # s after the pulse
-    rest_speed: float = 0.02  # m/s
-    rest_time: float = 0.3  # s
-    upright: float = 0.95  # fraction of the initial COM height
+    rest: RestRule = RestRule()  # upright rest, the env's success criterion
     impulse_tol: float = 0.25  # N s, bisection tolerance
 
 
@@ -129,10 +129,9 @@ class Runner:
         if trial.lean is not None:
             options["joints"] = {self.joint: trial.lean}
         obs, info = self.reset(options)
-        z0 = float(info["com"][1])
+        rest = RestTracker(p.rest, self.dt, info["com"][1])
         pulse = round(p.duration / self.dt)
-        rest = max(1, round(p.rest_time / self.dt))
-        termination, still, post = None, 0, None
+        termination, post = None, None
         for k in range(1, pulse + round(p.horizon / self.dt) + 1):
             obs, _, terminated, _, info = self.env.step(self.agent(obs))
             if terminated and termination is None:
@@ -142,11 +141,9 @@ class Runner:
             if k >= pulse:
                 if termination is not None:
                     break
-                still = still + 1 if np.linalg.norm(info["com_vel"]) < p.rest_speed else 0
-                if still >= rest:
+                if rest.update(info["com"], info["com_vel"]):
                     break
-        upright = float(info["com"][1]) >= p.upright * z0
-        recovered = termination is None and still >= rest and upright
+        recovered = termination is None and rest.at_rest
         return Outcome(trial, *post, recovered, termination, k * self.dt)
 
     def com_x(self, lean: float) -> float:

@@ -19,9 +19,9 @@ pelvis between hip and torso rings under a diagonal gain, and with the joint blo
 matrix as gain the foot, which no joint PD sees, tips within 0.5 s. After the 3 s trajectory the
 last reference sample is held.
 
-Upright rest ("recovered"): no termination during the trajectory and a ``HOLD_S`` hold, and over
-the last ``REST_WINDOW_S`` of the hold the COM speed stays below ``REST_COM_SPEED`` and every
-joint speed below ``REST_JOINT_SPEED``.
+Recovered: no termination during the trajectory and a ``HOLD_S`` hold, and upright rest at its
+end by the rule that ``bobgym evaluate`` uses (:class:`bobgym.envs.rest.RestRule`: the COM slower
+than 0.02 m/s for the last 0.3 s, at least 0.95 of its initial height).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from bobgym.envs.rest import RestRule, RestTracker
 from bobgym.labelers.trajectory import Recovery, load_recoveries
 
 ENV_IDS = {"flat": "bobgym:FlatFootStand-v0", "segmented": "bobgym:SegmentedFootStand-v0"}
@@ -40,9 +41,6 @@ BANDWIDTH = 20.0  # rad/s, PD natural frequency (critically damped)
 PRELOAD = 1e-5  # m: the optimal state has the sole exactly on the ground, where MuJoCo finds no
 #                 contact; the body starts this much lower so that the contacts exist at t = 0
 HOLD_S = 1.0
-REST_WINDOW_S = 0.25
-REST_COM_SPEED = 0.05  # m/s
-REST_JOINT_SPEED = 0.1  # rad/s
 OUTSIDE_SCALE = 1.05
 FRAME_S = 0.02  # s between video frames
 
@@ -76,7 +74,6 @@ class Replayer:
         self.sim = self.env.unwrapped
         m = self.sim.model
         self._qpos = self.sim._joint_qpos
-        self._dofs = self.sim._joint_dofs()
         self._lo, self._hi = m.actuator_ctrlrange.T
         self._root_z = int(m.joint("rootz").qposadr[0])
         self._mass = np.zeros((m.nv, m.nv))
@@ -94,9 +91,8 @@ class Replayer:
         mujoco.mj_forward(m, d)
         dt = m.opt.timestep
         steps = int(round((rec.t[-1] + HOLD_S) / dt))
-        window = int(round(REST_WINDOW_S / dt))
         frame_every = max(1, int(round(FRAME_S / dt)))
-        fastest = 0.0, 0.0
+        rest = RestTracker(RestRule(), dt, sim._measure()["com"][1])
         for k in range(steps):
             d.ctrl[:] = self._control(rec, k * dt)
             mujoco.mj_step(m, d)
@@ -108,14 +104,11 @@ class Replayer:
             if termination is not None:
                 reason = f"{termination} at t={(k + 1) * dt:.3f}"
                 return Outcome(rec.x, rec.direction, scale, reason)
-            if k >= steps - window:
-                com_speed = float(np.linalg.norm(state["com_vel"]))
-                joint_speed = float(np.abs(d.qvel[self._dofs]).max())
-                fastest = max(fastest[0], com_speed), max(fastest[1], joint_speed)
-        if fastest[0] > REST_COM_SPEED or fastest[1] > REST_JOINT_SPEED:
+            rest.update(state["com"], state["com_vel"])
+        if not rest.at_rest:
             reason = (
-                f"not at rest after {rec.t[-1] + HOLD_S:.1f} s: COM speed {fastest[0]:.3f} m/s, "
-                f"joint speed {fastest[1]:.3f} rad/s"
+                f"not in upright rest after {rec.t[-1] + HOLD_S:.1f} s: COM speed "
+                f"{rest.speed:.3f} m/s, COM height {rest.height / rest.z0:.2f} of its start"
             )
             return Outcome(rec.x, rec.direction, scale, reason)
         return Outcome(rec.x, rec.direction, scale, None)
