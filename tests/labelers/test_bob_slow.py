@@ -43,7 +43,8 @@ def test_full_whole_body_bobs(whole_body: dict) -> None:
     """Full BoBs: a contiguous band of valid points around home on both segments, the upper
     segment above the lower one, both sloping down like the LIP's, and wider than the LIP's
     velocity range at every valid x inside the ends of the whole-body x-extent (at the ends the
-    whole-body region closes, within +-0.15 m, where the LIP's reaches its friction limits)."""
+    whole-body region closes, within +-0.15 m, where the LIP's reaches its friction limits); the
+    segmented foot's lower segment below the flat foot's wherever both are solved."""
     lp = lip_params_from_model(load_model("lip"))
     for res in whole_body.values():
         vmax, vmin = _valid(res, "v_max"), _valid(res, "v_min")
@@ -58,4 +59,8 @@ def test_full_whole_body_bobs(whole_body: dict) -> None:
         assert np.all(np.array([vmin[x] for x in inner]) < lo)
         assert np.all(np.array([vmax[x] for x in inner]) > hi)
     seg, flat = whole_body["segmented"], whole_body["flat"]
-    assert min(_valid(seg, "v_min").values()) < min(_valid(flat, "v_min").values())
+    # heel rocking: the segmented foot absorbs more backward velocity at every x both solved
+    seg_lo, flat_lo = _valid(seg, "v_min"), _valid(flat, "v_min")
+    common = sorted(set(seg_lo) & set(flat_lo))
+    assert len(common) >= 8
+    assert all(seg_lo[x] < flat_lo[x] for x in common)
