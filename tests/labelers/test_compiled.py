@@ -3,6 +3,8 @@ block-assembled NLP derivatives equal to CasADi's own."""
 
 from __future__ import annotations
 
+import shutil
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -17,6 +19,7 @@ def _toy() -> ca.Function:
     return ca.Function("toy", [x], [ca.sin(x) * x[0] + x[2] ** 3])
 
 
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler on this machine")
 def test_compiled_matches_and_is_cached(tmp_path, monkeypatch) -> None:
     monkeypatch.setenv("BOBGYM_CACHE", str(tmp_path))
     f = _toy()
