@@ -39,6 +39,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def add_dataset_arguments(p: argparse.ArgumentParser, use: str) -> None:
+    """``--dataset`` (a BoB dataset to ``use``, computed there if absent) and the ``--spacing``
+    and ``--workers`` of that computation."""
+    from pathlib import Path
+
+    p.add_argument(
+        "--dataset",
+        type=Path,
+        default=None,
+        help=f"BoB dataset to {use}, or to write if absent (default runs/<model>.parquet)",
+    )
+    p.add_argument("--spacing", type=float, default=0.02, help="x~ spacing if the BoB is computed")
+    p.add_argument("--workers", type=int, default=1, help="solver processes if computed")
+
+
 def print_result(result: dict, as_json: bool, human: str) -> None:
     """Print ``human`` text, or ``result`` as one JSON object with ``--json``."""
     print(json.dumps(result) if as_json else human)

@@ -113,7 +113,7 @@ def _policy(args: argparse.Namespace):
 
 
 def _push_sweep(args: argparse.Namespace) -> int:
-    from bobgym.training.blipm_experiments import plot_push_sweep, push_sweep
+    from bobgym.training.blipm_experiments import PUSH_DURATION, plot_push_sweep, push_sweep
 
     for t in args.torques:
         _positive("--torques", t)
@@ -133,7 +133,7 @@ def _push_sweep(args: argparse.Namespace) -> int:
     if args.plot:
         plot_push_sweep(rows, args.plot)
     if args.json:
-        print(json.dumps({"push_duration_s": 0.1, "agent": args.agent, "rows": rows}))
+        print(json.dumps({"push_duration_s": PUSH_DURATION, "agent": args.agent, "rows": rows}))
         return 0
     print(f"agent: {args.agent}")
     print("tau_max N m | max push fwd % bw | max push back % bw | max steady speed m/s")
@@ -167,7 +167,7 @@ def _constant_force(args: argparse.Namespace) -> int:
 
 def _compare(args: argparse.Namespace) -> int:
     from bobgym.training.blipm_agent import BLIPMPolicy
-    from bobgym.training.blipm_experiments import compare
+    from bobgym.training.blipm_experiments import PUSH_DURATION, compare
 
     if args.swing_torque_limit is not None:
         _positive("--swing-torque-limit", args.swing_torque_limit)
@@ -191,7 +191,8 @@ def _compare(args: argparse.Namespace) -> int:
         progress=not args.json,
     )
     if args.json:
-        print(json.dumps({"push_duration_s": 0.1, "target_speed": args.target_speed, "rows": rows}))
+        summary = {"push_duration_s": PUSH_DURATION, "target_speed": args.target_speed}
+        print(json.dumps({**summary, "rows": rows}))
         return 0
     print(
         f"100 ms pushes, tau_max {rows[0]['tau_max']:.0f} N m; walking at {args.target_speed} m/s"

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+
+from bobgym.cli import add_dataset_arguments
 
 #: the paper's example state of Table 2 (m, m/s)
 DEFAULT_STATE = (-0.1, 0.5)
@@ -21,15 +22,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=DEFAULT_STATE,
         help="COM state in m and m/s (default: the paper's Table 2 state -0.1 0.5)",
     )
-    p.add_argument(
-        "--dataset",
-        type=Path,
-        default=None,
-        help="BoB dataset to reuse, or to write if absent (default runs/<model>.parquet)",
-    )
+    add_dataset_arguments(p, "reuse")
     p.add_argument("--y", type=float, default=1.12, help="COM height y~ of the BoB in m")
-    p.add_argument("--spacing", type=float, default=0.02, help="x~ spacing if the BoB is computed")
-    p.add_argument("--workers", type=int, default=1, help="solver processes if computed")
     p.add_argument(
         "--fit-range",
         nargs=2,

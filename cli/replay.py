@@ -5,20 +5,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from bobgym.cli import add_dataset_arguments
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register the ``replay`` sub-command."""
     p = subparsers.add_parser("replay", help="replay BoB optimal recoveries in the MuJoCo env")
     p.add_argument("--model", required=True, choices=("flat", "segmented"))
-    p.add_argument(
-        "--dataset",
-        type=Path,
-        default=None,
-        help="BoB dataset to replay, or to write if absent (default runs/<model>.parquet)",
-    )
+    add_dataset_arguments(p, "replay")
     p.add_argument("--shrink", type=float, default=0.95, help="initial velocity scale (> 0)")
-    p.add_argument("--spacing", type=float, default=0.02, help="x~ spacing if the BoB is computed")
-    p.add_argument("--workers", type=int, default=1, help="solver processes if computed")
     p.add_argument("--video", type=Path, default=None, help="write a few replay GIFs here")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)

@@ -210,15 +210,16 @@ class Transcription:
         lbg += list(np.tile(path_nlp_lb, n1))
         ubg += list(np.tile(path_nlp_ub, n1))
         # optionally also at interior points of every interval (the spline evaluated exactly)
-        limited = np.flatnonzero(np.isfinite(lbq) | np.isfinite(ubq))
+        self.limited = np.flatnonzero(np.isfinite(lbq) | np.isfinite(ubq))  # joints with ranges
         for j in range(1, interior_points + 1):
-            qi, vi, ai = _spline_at(qs[:, :-1], qds[:, :-1], a0, a1, h, j / (interior_points + 1))
+            zi = self._interior(mat, j / (interior_points + 1))
+            qi, vi, ai = zi[:nv, :], zi[nv : 2 * nv, :], zi[2 * nv :, :]
             g.append(ca.vec(self._path.map(self.n)(qi, vi, ai)))
             lbg += list(np.tile(path_nlp_lb, self.n))
             ubg += list(np.tile(path_nlp_ub, self.n))
-            g.append(ca.vec(qi[limited, :]))
-            lbg += list(np.tile(lbq_nlp[limited], self.n))
-            ubg += list(np.tile(ubq_nlp[limited], self.n))
+            g.append(ca.vec(qi[self.limited, :]))
+            lbg += list(np.tile(lbq_nlp[self.limited], self.n))
+            ubg += list(np.tile(ubq_nlp[self.limited], self.n))
         g.append(self._ic(qs[:, 0], qds[:, 0], qdds[:, 0], par[:3]))
         g.append(self._fc(qs[:, -1], qds[:, -1], qdds[:, -1]))
         lbg += ic.lb + fc.lb
@@ -235,8 +236,8 @@ class Transcription:
         if block_derivatives:
             ipopt = {
                 **(ipopt or {}),
-                "jac_g": self._jacobian(w, par, g, len(pc.lb)),
-                "hess_lag": self._hessian(len(pc.lb), regularization),
+                "jac_g": self._jacobian(w, par, g),
+                "hess_lag": self._hessian(regularization),
             }
         opts = {
             "expand": expand,
@@ -251,7 +252,7 @@ class Transcription:
         self._nlp_opts = (nlp, opts)
         self._solvers: dict[str, ca.Function] = {}
 
-    def _jacobian(self, w: ca.MX, par: ca.MX, g: list[ca.MX], nc: int) -> ca.Function:
+    def _jacobian(self, w: ca.MX, par: ca.MX, g: list[ca.MX]) -> ca.Function:
         """Constraints and their Jacobian, assembled from per-point blocks.
 
         ``g`` is the constructor's list: knot equations (two parts), path constraints at the
@@ -260,7 +261,7 @@ class Transcription:
         constant); a path block is compiled to C.
         """
         nv, n, n1, ip = self.problem.nv, self.n, self.n + 1, self.interior_points
-        nz = 3 * nv
+        nz, nc = 3 * nv, self.path_lb.shape[0]
         z = ca.SX.sym("z", nz)
         q, qd, qdd = z[:nv], z[nv : 2 * nv], z[2 * nv :]
         block = compiled(
@@ -293,7 +294,7 @@ class Transcription:
             "jac_g", [w, par], [ca.vertcat(*g), ca.vertcat(*rows)], ["x", "p"], ["g", "jac_g_x"]
         )
 
-    def _hessian(self, nc: int, regularization: float) -> ca.Function:
+    def _hessian(self, regularization: float) -> ca.Function:
         """Upper triangle of the Lagrangian's exact Hessian, assembled from per-point blocks.
 
         The knot equations and joint ranges are linear, so the Hessian is the sum of one
@@ -303,7 +304,7 @@ class Transcription:
         per-point block is compiled to C (:func:`~bobgym.labelers.compiled.compiled`).
         """
         nv, n, n1, ip = self.problem.nv, self.n, self.n + 1, self.interior_points
-        nz = 3 * nv
+        nz, nc = 3 * nv, self.path_lb.shape[0]
         z, lam, c, sig = ca.SX.sym("z", nz), ca.SX.sym("lam", nc), ca.SX.sym("c"), ca.SX.sym("s")
         lag = ca.dot(lam, self._path(z[:nv], z[nv : 2 * nv], z[2 * nv :]))
         qdd2 = ca.diag(ca.vertcat(ca.DM.zeros(2 * nv), 2 * ca.DM.ones(nv)))
@@ -325,14 +326,12 @@ class Transcription:
         off = 2 * nv * n  # knot equations: linear
         lam_knots = ca.reshape(lam_g[off : off + nc * n1], nc, n1)
         off += nc * n1
-        lbq, ubq = self.problem.q_bounds()
-        n_limited = int(np.sum(np.isfinite(lbq) | np.isfinite(ubq)))
         h, zero = ca.DM(self.h).T, ca.DM.zeros(1, n)
         hk, hb = ca.SX.sym("h"), ca.SX.sym("H", nz, nz)
         inter = ca.MX(2 * nz, 2 * nz * n)
         for j in range(1, ip + 1):
             lam_j = ca.reshape(lam_g[off : off + nc * n], nc, n)
-            off += nc * n + n_limited * n  # then the joint ranges there: linear
+            off += nc * n + len(self.limited) * n  # then the joint ranges there: linear
             frac = j / (ip + 1)
             p = _interior_map(nv, hk, frac)
             cong = ca.Function(f"cong{j}", [hb, hk], [ca.mtimes([p.T, hb, p])])
@@ -395,10 +394,9 @@ class Transcription:
             self.path_ub[:, None],
             self.path_tol[:, None],
         )
-        lbq, ubq = self.problem.q_bounds()
-        limited = np.isfinite(lbq) | np.isfinite(ubq)
-        if limited.any():
-            beyond = np.maximum(lbq - q, q - ubq)[:, limited]
+        if self.limited.size:
+            lbq, ubq = self.problem.q_bounds()
+            beyond = np.maximum(lbq - q, q - ubq)[:, self.limited]
             record(["joint range"], np.max(beyond, axis=1)[None, :], -np.inf, 0.0, JOINT_RANGE_TOL)
         ic = np.array(self._ic(q[0], qd[0], qdd[0], par[:3]))
         fc = np.array(self._fc(q[-1], qd[-1], qdd[-1]))

@@ -31,6 +31,7 @@ from bobgym.training.blipm_controller import ReactiveBalanceController
 
 CONTROLLER = BLIPMPolicy()
 #: the walking push protocol (:func:`survives_walking_push`): v* m/s, push onset s, run length s
+PUSH_DURATION = 0.1  # s, every push experiment's pulse
 WALKING_PUSH_SPEED = 1.25
 WALKING_PUSH_ONSET = 3.0
 WALKING_PUSH_RUN = 10.0
@@ -242,7 +243,7 @@ def _run(env, policy: BLIPMPolicy | None, duration: float, options: dict) -> Tra
 def survives_standing_push(
     percent_bw: float,
     swing_torque_limit: float | None,
-    duration: float = 0.1,
+    duration: float = PUSH_DURATION,
     onset: float = 0.5,
     horizon: float = 5.0,
     stance_length: float = 0.9,
@@ -333,7 +334,7 @@ def survives_walking_push(
     percent_bw: float,
     swing_torque_limit: float | None,
     target_speed: float = WALKING_PUSH_SPEED,
-    duration: float = 0.1,
+    duration: float = PUSH_DURATION,
     onset: float = WALKING_PUSH_ONSET,
     run: float = WALKING_PUSH_RUN,
     tolerance: float = 0.20,
@@ -524,7 +525,7 @@ def compare(
                 row[name] = value
             else:
                 row[f"{name}_bw"] = value
-                row[f"{name}_Ns"] = round(value / 100.0 * weight * 0.1, 4)  # a 100 ms pulse
+                row[f"{name}_Ns"] = round(value / 100.0 * weight * PUSH_DURATION, 4)
         rows.append(row)
     return rows
 
