@@ -51,7 +51,7 @@ def add_dataset_arguments(p: argparse.ArgumentParser, use: str) -> None:
         help=f"BoB dataset to {use}, or to write if absent (default runs/<model>.parquet)",
     )
     p.add_argument("--spacing", type=float, default=0.02, help="x~ spacing if the BoB is computed")
-    p.add_argument("--workers", type=int, default=1, help="solver processes if computed")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (solves, replays)")
 
 
 def print_result(result: dict, as_json: bool, human: str) -> None:

@@ -55,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
             f"{s['env']}, agent {s['agent']}: {len(result.outcomes)} trials in "
             f"{result.wall_s:.1f} s ({result.trials_per_s:.1f} trials/s, {args.workers} workers)",
             f"coverage {pct(s['coverage'])} of {s['n_inside']} states inside the BoB, "
-            f"excess {pct(s['excess'])} of {s['n_outside']} outside",
+            f"excess {pct(s['excess'])} of {s['n_outside']} outside ({s['n_unlabeled']} "
+            "unlabelled: the BoB is unknown there)",
             f"largest survivable 100 ms push at home: forward {s['max_impulse_forward_Ns']:.2f} "
             f"N s, backward {s['max_impulse_backward_Ns']:.2f} N s",
         ]

@@ -28,12 +28,13 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--shrink must be > 0, got {args.shrink}")
     path = args.dataset or default_dataset(args.model)
     ensure_dataset(args.model, path, spacing=args.spacing, workers=args.workers)
-    res = replay_dataset(path, args.model, args.shrink, args.video)
+    res = replay_dataset(path, args.model, args.shrink, args.video, workers=args.workers)
     out = res["outside"]
     lines = [
         f"Replay of {args.model} BoB {path} in MuJoCo: {res['recovered']} of {res['n']} recovered "
         f"at velocity x{args.shrink} ({res['recovered_fraction']:.0%}); "
-        f"{out['recovered']} of {out['n']} at x{out['scale']} ({out['recovered_fraction']:.0%})",
+        f"{out['recovered']} of {out['n']} at x{out['scale']} ({out['recovered_fraction']:.0%}; "
+        f"{out['planned']} with a feasible plan)",
         *(f"  x~ {f['x']:+.3f} {f['direction']}: {f['reason']}" for f in res["failures"]),
         *(f"  video {v}" for v in res.get("videos", [])),
     ]

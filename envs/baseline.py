@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from bobgym.models import custom_numeric
+from bobgym.models.posture import pitch_coefficients
 
 POSTURE_GAINS = {  # (kp N m/rad, kd N m s/rad)
     "trunk": (1000.0, 60.0),  # world pitch of the trunk, by equal hip and torso torques
@@ -54,8 +55,8 @@ class StandingController:
         self.qpos_index = [m.joint(j).qposadr[0] for j in self.joints]
         self.qvel_index = [m.joint(j).dofadr[0] for j in self.joints]
         self.is_lip = "lip_x" in self.joints
-        if not self.is_lip:
-            self.root_pitch = m.joint("rooty").qposadr[0]
+        if not self.is_lip:  # trunk pitch is linear in qpos (and its rate in qvel: nq == nv)
+            self.trunk_pitch = pitch_coefficients(m, "trunk")
 
     def torques(self, obs: np.ndarray) -> np.ndarray:
         """Joint torques (N m) for an observation."""
@@ -71,8 +72,8 @@ class StandingController:
             return np.array([self.mass_g * (x - cop_clipped)])
         tau = {"ankle": self.mass_g * cop_clipped - self.ankle_damping * qd["ankle"]}
         kp, kd = POSTURE_GAINS["trunk"]
-        trunk = qpos[self.root_pitch] + q["hip"] + q["torso"]
-        trunk_rate = qvel[self.root_pitch] + qd["hip"] + qd["torso"]
+        trunk = self.trunk_pitch @ qpos
+        trunk_rate = self.trunk_pitch @ qvel
         common = -kp * trunk - kd * trunk_rate + self.hip_gain * (cop - cop_clipped)
         kp, kd = POSTURE_GAINS["pelvis"]
         differential = -kp * (q["hip"] - q["torso"]) / 2 - kd * (qd["hip"] - qd["torso"]) / 2

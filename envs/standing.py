@@ -47,8 +47,8 @@ _DOC = """
 
     ## Starting state
     The home posture (upright, foot flat, all joint angles 0) plus uniform noise of
-    ``reset_noise_scale`` on the joint angles (the foot kept flat at its home place, the base
-    solved from the leg) and on the joint velocities of the upper body.
+    ``reset_noise_scale`` on the joint angles (the foot, the tree's root, kept flat at its home
+    place) and on the joint velocities of the upper body.
 
     ## Episode end
     *terminated* on a fall (a floor contact of any geom but the sole points, or the COM below
@@ -424,16 +424,10 @@ class StandingEnv(MujocoEnv, EzPickle):
         return np.array([m.jnt_dofadr[m.actuator_trnid[i, 0]] for i in range(m.nu)])
 
     def _kick_direction(self) -> np.ndarray:
-        """qvel direction of a rigid rotation of the body above the ankle about the ankle."""
-        m, d = self.model, self.data
-        u = np.zeros(m.nv)
-        ankle = d.site_xpos[m.site("ankle").id]
-        hip = d.xpos[self._root]
-        u[m.joint("rooty").dofadr[0]] = 1.0
-        u[m.joint("ankle").dofadr[0]] = -1.0
-        # velocity of the hip point under a unit rotation about +y through the ankle
-        u[m.joint("rootx").dofadr[0]] = hip[2] - ankle[2]
-        u[m.joint("rootz").dofadr[0]] = -(hip[0] - ankle[0])
+        """qvel direction of a rigid rotation of the body above the ankle about the ankle: the
+        ankle joint alone (the tree is rooted at the foot)."""
+        u = np.zeros(self.model.nv)
+        u[self.model.joint("ankle").dofadr[0]] = 1.0
         return u
 
 

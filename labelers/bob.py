@@ -63,8 +63,9 @@ DEFAULT_INTERVALS = {k: v["n_intervals"] for k, v in TRANSCRIPTION.items()}
 DEFAULT_RANGE = {"lip": (-1.3, 1.3), "flat": (-0.6, 0.6), "segmented": (-0.6, 0.6)}
 
 
-def make_problem(name: str) -> BobProblem:
-    """The BoB problem of a named model, built from its MJCF."""
+def make_problem(name: str, **margins: float) -> BobProblem:
+    """The BoB problem of a named model, built from its MJCF (``margins``: whole body only,
+    see :class:`~bobgym.labelers.wholebody.WholeBodyProblem`)."""
     model = load_model(name)
     if name == "lip":
         from bobgym.labelers.lip_problem import LipProblem
@@ -72,7 +73,7 @@ def make_problem(name: str) -> BobProblem:
         return LipProblem(model)
     from bobgym.labelers.wholebody import WholeBodyProblem
 
-    return WholeBodyProblem(model, segmented=(name == "segmented"))
+    return WholeBodyProblem(model, segmented=(name == "segmented"), **margins)
 
 
 def chains(cfg: BobConfig, home_x: float) -> list[tuple[str, list[list[float]]]]:

@@ -46,7 +46,7 @@ def stick_figure(model: mujoco.MjModel, qpos: np.ndarray) -> dict[str, np.ndarra
 
     head = data.geom_xpos[model.geom("head").id][[0, 2]]
     return {
-        "body": np.array([head, body("trunk"), body("thigh"), body("shank"), body("foot")]),
+        "body": np.array([head, body("trunk"), body("pelvis"), body("thigh"), body("shank")]),
         "foot": np.array([body("foot"), site("heel"), body("toe"), body("foot")]),
         "toe": np.array([body("toe"), site("toe_tip")]),
         "head": head[None, :],

@@ -35,7 +35,7 @@ import numpy as np
 from bobgym.labelers.dynamics import RigidBodyModel
 
 ROCK_DELTA = 0.02  # rad, smoothness of the heel/ball pivot switch (within the flat band)
-ROOT = ("rootx", "rootz", "rooty")
+ROOT = ("footx", "footz", "footy")  # the floating base: the foot
 
 
 def pitch(rot: ca.SX) -> ca.SX:
@@ -104,7 +104,7 @@ class StanceModel:
         rooty = self.root_dofs[2]
         others = sum(coeff[d] * q[d] for d in self.joint_dofs)
         q[rooty] = (-theta1 - others) / coeff[rooty]  # foot pitch (MuJoCo) = -theta1
-        # the heel goes where the rocking law puts it; the root slides carry the tree rigidly
+        # the heel goes where the rocking law puts it; the root slides carry the foot
         data = mujoco.MjData(m)
         mujoco.mj_kinematics(m, data)
         heel0 = data.site("heel").xpos.copy()

@@ -84,18 +84,24 @@ def recovery(problem, row: dict, w: np.ndarray, substeps: int = 8) -> Recovery: 
     )
 
 
-def load_recoveries(path: Path, model: str, substeps: int = 8) -> list[Recovery]:
-    """Every ``ok`` point of a whole-body BoB dataset as a :class:`Recovery`, sorted by x."""
-    from bobgym.labelers.bob import make_problem
-
+def load_points(path: Path, model: str) -> list[tuple[dict, np.ndarray]]:
+    """Every ``ok`` row of a whole-body BoB dataset with its decision vector, sorted by
+    (direction, x)."""
     if model not in ("flat", "segmented"):
         raise ValueError(f"recoveries exist for the whole-body models only, not {model!r}")
     rows = ds.load_dataset(Path(path), model, model_hash(model)).to_pylist()
     trajs = {ds.key(t): t["w"] for t in pq.read_table(ds.traj_path(Path(path))).to_pylist()}
-    problem = make_problem(model)
-    out = [
-        recovery(problem, r, np.asarray(trajs[ds.key(r)]), substeps)
+    return [
+        (r, np.asarray(trajs[ds.key(r)]))
         for r in sorted(rows, key=lambda r: (r["direction"], r["x"]))
         if r["status"] == "ok" and ds.key(r) in trajs
     ]
-    return out
+
+
+def load_recoveries(path: Path, model: str, substeps: int = 8) -> list[Recovery]:
+    """Every ``ok`` point of a whole-body BoB dataset as a :class:`Recovery`, sorted by x."""
+    from bobgym.labelers.bob import make_problem
+
+    points = load_points(path, model)
+    problem = make_problem(model)
+    return [recovery(problem, r, w, substeps) for r, w in points]

@@ -457,6 +457,21 @@ class Transcription:
         w, lam, ret, dt, iters = self._run(solver, par, w0, multipliers, None)
         return self._result(par, w, lam, ret, dt, iters)
 
+    def solve_from(self, q0: np.ndarray, qd0: np.ndarray, w0: np.ndarray) -> PointResult:
+        """A recovery from the given initial state instead of an extreme one: knot 0 fixed to
+        ``(q0, qd0)``, the path, initial and final constraints as in :meth:`solve`, and only the
+        acceleration regularisation as objective. ``value`` is the initial COM x-velocity."""
+        nv = self.problem.nv
+        com = np.array(self._com(q0, qd0)).ravel()
+        lean = 1.0 if com[0] >= self.problem.home_x() else -1.0
+        par = np.array([com[0], com[1], lean, 0.0])
+        lbw, ubw = self.lbw.copy(), self.ubw.copy()
+        lbw[: 2 * nv] = ubw[: 2 * nv] = np.concatenate([q0, qd0])
+        w0 = np.array(w0, dtype=float)
+        w0[: 2 * nv] = lbw[: 2 * nv]
+        w, lam, ret, dt, iters = self._run(self.solver, par, w0, None, (lbw, ubw))
+        return self._result(par, w, lam, ret, dt, iters)
+
     def _warm_solver(self, kind: str) -> ca.Function:
         """IPOPT warm-started with the monotone ('restart') or adaptive ('neighbour') barrier."""
         if kind not in self._solvers:

@@ -34,8 +34,24 @@ COUPLING_EPS = 5e-4  # rad^2, relaxation of q_torso q_hip >= 0 (a degenerate con
 class WholeBodyProblem(BobProblem):
     """BoB problem of the whole-body biped MJCF (``segmented`` selects the rocking foot)."""
 
-    def __init__(self, model: mujoco.MjModel, segmented: bool) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        segmented: bool,
+        cop_margin: float = 0.0,
+        fz_min: float = 0.0,
+        friction_margin: float = 0.0,
+    ) -> None:
+        if not (0.0 <= cop_margin < 0.05 and 0.0 <= fz_min < 1.0 and 0 <= friction_margin < 1):
+            raise ValueError(
+                "need 0 <= cop_margin < 0.05 m, 0 <= fz_min < 1 and 0 <= friction_margin < 1, "
+                f"got {cop_margin}, {fz_min}, {friction_margin}"
+            )
         self.model = model
+        # robustness margins of replay plans (none for the BoB): the NLP keeps the COP this far
+        # inside its limits, the normal force above fz_min m g and the friction force
+        # friction_margin m g inside the cone
+        self.cop_margin, self.fz_min, self.friction_margin = cop_margin, fz_min, friction_margin
         self.segmented = segmented
         self.name = "segmented" if segmented else "flat"
         if segmented and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "toe") < 0:
@@ -47,7 +63,7 @@ class WholeBodyProblem(BobProblem):
         self.y_home = custom_numeric(model, "lip_y0")  # paper: home COM height lowered to 1.12
         data = mujoco.MjData(model)
         mujoco.mj_forward(model, data)
-        self._home_x = float(data.subtree_com[model.body("thigh").id][0])
+        self._home_x = float(data.subtree_com[0][0])  # the whole body's COM
         self.limits = actuated_limits(model)
         self._build()
 
@@ -85,16 +101,18 @@ class WholeBodyProblem(BobProblem):
         c = Constraints()
         foot, mg = self.foot, self.mg
         fx, fy, px = o["fx"], o["fy"], o["px"]
-        c.add("normal force", fy / mg, 0.0, np.inf, tol=5e-3)
-        c.add("friction+", (fx - foot.mu * fy) / mg, -np.inf, 0.0, tol=5e-3, margin=4e-3)
-        c.add("friction-", (fx + foot.mu * fy) / mg, 0.0, np.inf, tol=5e-3, margin=4e-3)
+        c.add("normal force", fy / mg, 0.0, np.inf, tol=5e-3, margin=self.fz_min)
+        friction_margin = 4e-3 + self.friction_margin
+        c.add("friction+", (fx - foot.mu * fy) / mg, -np.inf, 0.0, tol=5e-3, margin=friction_margin)
+        c.add("friction-", (fx + foot.mu * fy) / mg, 0.0, np.inf, tol=5e-3, margin=friction_margin)
         if self.segmented:
             lo, hi = cop_limit_surfaces(q[self.index("theta1")], o["t2"], foot)
             c.add("toe tip z", o["tip"][2], 0.0, np.inf, tol=5e-4)
         else:
             lo, hi = flat_limits(foot)
-        c.add("cop >= LL", px - lo, 0.0, np.inf, tol=COP_TOL, margin=0.75 * COP_TOL)
-        c.add("cop <= UL", hi - px, 0.0, np.inf, tol=COP_TOL, margin=0.75 * COP_TOL)
+        cop_margin = 0.75 * COP_TOL + self.cop_margin
+        c.add("cop >= LL", px - lo, 0.0, np.inf, tol=COP_TOL, margin=cop_margin)
+        c.add("cop <= UL", hi - px, 0.0, np.inf, tol=COP_TOL, margin=cop_margin)
         tau = o["tau"]
         for dof, (lo_t, hi_t) in sorted(self.limits.items()):
             name = self.model.joint(int(self.model.dof_jntid[dof])).name

@@ -123,7 +123,8 @@ def joint(name: str) -> str:
         extra = f' armature="{fmt(PELVIS_ARMATURE)}"'  # inertia-free; see README
     if name == "toe":  # the light toe link needs inertia and damping to integrate stably
         extra = f' armature="{fmt(TOE_ARMATURE)}" damping="{fmt(TOE_DAMPING)}"'
-    axis = "0 -1 0" if name == "toe" else "0 1 0"
+    # toe: + = extension; ankle and knee turn their parent segment in the foot-rooted tree
+    axis = "0 1 0" if name in ("torso", "hip") else "0 -1 0"
     return f'<joint name="{name}" axis="{axis}" range="{fmt(lo, hi)}"{extra}/>'
 
 
@@ -141,7 +142,9 @@ Units SI. Paper (X forward, Y up) = MuJoCo (x, z); joint axes along y. See model
 -->
 <mujoco model="{model}">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast"/>
+  <!-- elliptic friction cones with impratio 10: MuJoCo's recommended setting against the creep of
+       soft frictional contacts (see README) -->
+  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>
   <default>
     <joint damping="0" armature="0" limited="true"/>
     <geom contype="1" conaffinity="0" condim="3" friction="{fmt(FRICTION)} 0.005 0.0001"
@@ -187,7 +190,8 @@ def floor() -> str:
     return (
         '    <light pos="0 -2 4" dir="0 1 -1" directional="true"/>\n'
         '    <geom name="floor" type="plane" size="10 2 0.1" material="grid" contype="1" '
-        'conaffinity="1"/>'
+        # the floor's solref equals the soles': MuJoCo mixes the two geoms' values
+        f'conaffinity="1" solref="{fmt(CONTACT_TIMECONST)} 1"/>'
     )
 
 
@@ -200,11 +204,10 @@ def biped(segmented: bool) -> str:
         SHANK_LENGTH * height,
     )
     pelvis_len = PELVIS_LENGTH * height
-    hip_z = ANKLE_Z + shank_len + thigh_len
     ankle_to_ball = math.hypot(AL, ANKLE_Z)
     foot_mass = 2 * FOOT[0] * MASS - TOE_MASS
     r = CONTACT_RADIUS
-    toe_joint = f"\n              {joint('toe')}" if segmented else ""
+    toe_joint = f"\n        {joint('toe')}" if segmented else ""
     name = "segmented_foot_biped" if segmented else "flat_foot_biped"
     variant = (
         "Segmented foot: a triangular foot and a thin toe link joined at the ball (metatarsal joint)."
@@ -220,55 +223,60 @@ def biped(segmented: bool) -> str:
 {custom({"stature": height, "home_com_z": HOME_COM_Z, "lip_y0": LIP_HEIGHT})}
   <worldbody>
 {floor()}
-    <!-- Floating base: the thigh frame at the hip (three planar DOF). Both legs are merged into
-         one chain: thigh, shank and foot carry the mass and inertia of two legs. -->
-    <body name="thigh" pos="0 0 {fmt(hip_z)}">
-      <joint name="rootx" type="slide" axis="1 0 0" limited="false"/>
-      <joint name="rootz" type="slide" axis="0 0 1" limited="false"/>
-      <joint name="rooty" type="hinge" axis="0 1 0" limited="false"/>
-      {inertial((0, -THIGH[1] * thigh_len), 2 * THIGH[0] * MASS, THIGH[2] * thigh_len)}
-      <geom name="thigh" type="capsule" fromto="0 0 0 0 0 {fmt(-thigh_len)}" size="0.06"/>
-      <camera name="side" pos="0 -3.2 0" xyaxes="1 0 0 0 0 1" mode="trackcom"/>
-      <body name="pelvis">
-        {joint("hip")}
-        {inertial((0, 0), PELVIS_MASS, 0.01)}
-        <geom name="pelvis" type="capsule" fromto="0 0 0 0 0 {fmt(pelvis_len)}" size="0.07"/>
-        <body name="trunk" pos="0 0 {fmt(pelvis_len)}">
-          {joint("torso")}
-          {inertial((0, HAT[1] * hat_len - pelvis_len), HAT[0] * MASS - PELVIS_MASS, HAT[2] * hat_len)}
-          <geom name="trunk" type="capsule" fromto="0 0 0 0 0 {fmt(hat_len - pelvis_len)}"
-                size="0.09"/>
-          <geom name="head" type="sphere" pos="0 0 {fmt(hat_len - pelvis_len + 0.16)}" size="0.1"/>
-          <site name="trunk_com" pos="0 0 {fmt(HAT[1] * hat_len - pelvis_len)}"/>
-        </body>
-      </body>
-      <body name="shank" pos="0 0 {fmt(-thigh_len)}">
-        {joint("knee")}
-        {inertial((0, -SHANK[1] * shank_len), 2 * SHANK[0] * MASS, SHANK[2] * shank_len)}
-        <geom name="shank" type="capsule" fromto="0 0 0 0 0 {fmt(-shank_len + 0.02)}" size="0.05"/>
-        <body name="foot" pos="0 0 {fmt(-shank_len)}">
-          {joint("ankle")}
-          {inertial((AL / 2, -ANKLE_Z / 2), foot_mass, FOOT[2] * ankle_to_ball)}
-          <geom class="visual" type="capsule" size="0.02" material="foot"
-                fromto="{fmt(-HL, 0, SH - ANKLE_Z, 0, 0, 0)}"/>
-          <geom class="visual" type="capsule" size="0.02" material="foot"
-                fromto="{fmt(0, 0, 0, AL, 0, SH - ANKLE_Z)}"/>
-          <geom class="visual" type="box" size="{fmt((AL + HL) / 2, 0.05, SH / 2)}" material="foot"
-                pos="{fmt((AL - HL) / 2, 0, SH / 2 - ANKLE_Z)}"/>
-          <geom name="heel" class="contact" pos="{fmt(-HL, 0, r - ANKLE_Z)}"/>
-          <geom name="ball" class="contact" pos="{fmt(AL, 0, r - ANKLE_Z)}"/>
-          <site name="heel" pos="{fmt(-HL, 0, -ANKLE_Z)}"/>
-          <site name="ball" pos="{fmt(AL, 0, -ANKLE_Z)}"/>
-          <site name="ankle" pos="0 0 0"/>
-          <!-- the metatarsal joint sits at the ball, at ground level -->
-          <body name="toe" pos="{fmt(AL, 0, -ANKLE_Z)}">{toe_joint}
-            {inertial((TL / 2, r), TOE_MASS, TL / math.sqrt(12))}
-            <geom class="visual" type="box" size="{fmt(TL / 2, 0.045, r)}" material="foot"
-                  pos="{fmt(TL / 2, 0, r)}"/>
-            <geom name="toe" class="contact" pos="{fmt(TL, 0, r)}"/>
-            <site name="toe_tip" pos="{fmt(TL, 0, 0)}"/>
+    <!-- Floating base: the foot frame at the ankle (three planar DOF). The tree is rooted at the
+         foot, the body that touches the ground: MuJoCo's contact constraint leaves out the J'qd
+         term, which is zero for a resting root but large for a sole far down a swinging tree
+         (see README). Both legs are merged into one chain: foot, shank and thigh carry the mass
+         and inertia of two legs. Ankle and knee turn the parent (proximal) segment about -y, so
+         their angles keep the anatomical signs of a pelvis-rooted chain. -->
+    <body name="foot" pos="0 0 {fmt(ANKLE_Z)}">
+      <joint name="footx" type="slide" axis="1 0 0" limited="false"/>
+      <joint name="footz" type="slide" axis="0 0 1" limited="false"/>
+      <joint name="footy" type="hinge" axis="0 1 0" limited="false"/>
+      {inertial((AL / 2, -ANKLE_Z / 2), foot_mass, FOOT[2] * ankle_to_ball)}
+      <camera name="side" pos="0 -3.2 0.8" xyaxes="1 0 0 0 0 1" mode="trackcom"/>
+      <geom class="visual" type="capsule" size="0.02" material="foot"
+            fromto="{fmt(-HL, 0, SH - ANKLE_Z, 0, 0, 0)}"/>
+      <geom class="visual" type="capsule" size="0.02" material="foot"
+            fromto="{fmt(0, 0, 0, AL, 0, SH - ANKLE_Z)}"/>
+      <geom class="visual" type="box" size="{fmt((AL + HL) / 2, 0.05, SH / 2)}" material="foot"
+            pos="{fmt((AL - HL) / 2, 0, SH / 2 - ANKLE_Z)}"/>
+      <geom name="heel" class="contact" pos="{fmt(-HL, 0, r - ANKLE_Z)}"/>
+      <geom name="ball" class="contact" pos="{fmt(AL, 0, r - ANKLE_Z)}"/>
+      <site name="heel" pos="{fmt(-HL, 0, -ANKLE_Z)}"/>
+      <site name="ball" pos="{fmt(AL, 0, -ANKLE_Z)}"/>
+      <site name="ankle" pos="0 0 0"/>
+      <body name="shank">
+        {joint("ankle")}
+        {inertial((0, (1 - SHANK[1]) * shank_len), 2 * SHANK[0] * MASS, SHANK[2] * shank_len)}
+        <geom name="shank" type="capsule" fromto="0 0 0.02 0 0 {fmt(shank_len)}" size="0.05"/>
+        <body name="thigh" pos="0 0 {fmt(shank_len)}">
+          {joint("knee")}
+          {inertial((0, (1 - THIGH[1]) * thigh_len), 2 * THIGH[0] * MASS, THIGH[2] * thigh_len)}
+          <geom name="thigh" type="capsule" fromto="0 0 0 0 0 {fmt(thigh_len)}" size="0.06"/>
+          <body name="pelvis" pos="0 0 {fmt(thigh_len)}">
+            {joint("hip")}
+            {inertial((0, 0), PELVIS_MASS, 0.01)}
+            <geom name="pelvis" type="capsule" fromto="0 0 0 0 0 {fmt(pelvis_len)}" size="0.07"/>
+            <body name="trunk" pos="0 0 {fmt(pelvis_len)}">
+              {joint("torso")}
+              {inertial((0, HAT[1] * hat_len - pelvis_len), HAT[0] * MASS - PELVIS_MASS, HAT[2] * hat_len)}
+              <geom name="trunk" type="capsule" fromto="0 0 0 0 0 {fmt(hat_len - pelvis_len)}"
+                    size="0.09"/>
+              <geom name="head" type="sphere" pos="0 0 {fmt(hat_len - pelvis_len + 0.16)}"
+                    size="0.1"/>
+              <site name="trunk_com" pos="0 0 {fmt(HAT[1] * hat_len - pelvis_len)}"/>
+            </body>
           </body>
         </body>
+      </body>
+      <!-- the metatarsal joint sits at the ball, at ground level -->
+      <body name="toe" pos="{fmt(AL, 0, -ANKLE_Z)}">{toe_joint}
+        {inertial((TL / 2, r), TOE_MASS, TL / math.sqrt(12))}
+        <geom class="visual" type="box" size="{fmt(TL / 2, 0.045, r)}" material="foot"
+              pos="{fmt(TL / 2, 0, r)}"/>
+        <geom name="toe" class="contact" pos="{fmt(TL, 0, r)}"/>
+        <site name="toe_tip" pos="{fmt(TL, 0, 0)}"/>
       </body>
     </body>
   </worldbody>

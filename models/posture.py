@@ -7,7 +7,7 @@ import math
 import mujoco
 import numpy as np
 
-ROOT_JOINTS = {"rootx", "rootz", "rooty", "footx", "footz", "footy"}
+ROOT_JOINTS = {"footx", "footz", "footy"}  # the bipeds' floating base: the foot at the ankle
 
 
 def pitch(xmat: np.ndarray) -> float:
@@ -43,34 +43,29 @@ def stand(
 ) -> None:
     """Set ``data.qpos`` to the given joint angles (others 0) with the foot flat at its home pose.
 
-    The floating base (the thigh) is solved from the leg chain, so any knee/ankle angles keep the
-    foot where it stands at home. Velocities are zeroed and kinematics recomputed.
+    The bipeds' tree is rooted at the foot, so a zero root keeps the foot where it stands at home
+    whatever the leg angles. Velocities are zeroed and kinematics recomputed.
     """
     joints = joints or {}
     unknown = set(joints) - {model.joint(i).name for i in range(model.njnt)}
     if unknown:
         raise ValueError(f"unknown joint(s) {sorted(unknown)}")
     if set(joints) & ROOT_JOINTS:
-        raise ValueError("the floating base is solved from the foot; give only joint angles")
+        raise ValueError("the floating base is the foot, flat at home; give only joint angles")
     data.qpos[:] = model.qpos0
     data.qvel[:] = 0.0
     for name, value in joints.items():
         data.qpos[model.joint(name).qposadr[0]] = value
-    if _has_body(model, "thigh"):
-        # foot pitch = base pitch + knee + ankle (all about +y): keep it zero
-        rooty = model.joint("rooty").qposadr[0]
-        data.qpos[rooty] = -(joints.get("knee", 0.0) + joints.get("ankle", 0.0))
-        mujoco.mj_kinematics(model, data)
-        foot = model.body("foot").id
-        home_ankle = np.array([0.0, model.body_pos[foot][2] + _chain_z(model)])
-        ankle = data.xpos[foot][[0, 2]]
-        data.qpos[model.joint("rootx").qposadr[0]] += home_ankle[0] - ankle[0]
-        data.qpos[model.joint("rootz").qposadr[0]] += home_ankle[1] - ankle[1]
     mujoco.mj_forward(model, data)
 
 
-def _chain_z(model: mujoco.MjModel) -> float:
-    """Home height of the foot body's parent (the shank origin) above the world origin."""
-    shank = model.body("shank").id
-    thigh = model.body("thigh").id
-    return float(model.body_pos[thigh][2] + model.body_pos[shank][2])
+def pitch_coefficients(model: mujoco.MjModel, body: str) -> np.ndarray:
+    """``c`` with ``pitch(body) = c @ qpos`` (rotation about +y), exact for a planar hinge chain."""
+    c = np.zeros(model.nq)
+    b = model.body(body).id
+    while b > 0:
+        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
+            if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_HINGE):
+                c[model.jnt_qposadr[j]] = model.jnt_axis[j][1]
+        b = int(model.body_parentid[b])
+    return c

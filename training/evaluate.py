@@ -45,7 +45,7 @@ BENCHMARKS: dict[str, tuple[str, str, tuple[float, float]]] = {
     "FlatFootStand-v0": ("flat", "ankle", (-0.3, 0.3)),
     "LIPStand-v0": ("lip", "lip_x", (-0.5, 0.5)),
 }
-SCORE_KEYS = ("env", "agent", "coverage", "excess", "n_inside", "n_outside",
+SCORE_KEYS = ("env", "agent", "coverage", "excess", "n_inside", "n_outside", "n_unlabeled",
               "max_impulse_forward_Ns", "max_impulse_backward_Ns")  # fmt: skip
 
 
@@ -64,28 +64,62 @@ class Protocol:
 @dataclass(frozen=True)
 class Region:
     """The BoB as a region of COM states: ``grid`` is every sampled x~; ``x``, ``v_min``,
-    ``v_max`` the samples where both extremes are known (sorted)."""
+    ``v_max`` the samples where both extremes are known (sorted).
+
+    ``lower`` / ``upper`` are ``(x, v)`` of every sample where that extreme alone is known
+    (default: the samples with both), and no state is balanced outside ``closed`` (default: the
+    x-range of the samples with both; from a dataset, the nearest x~ where the labeler proved the
+    NLP infeasible). A state that neither extreme nor ``closed`` decides, because the labeler
+    failed there, is unlabelled: a solver failure is never a label.
+    """
 
     grid: np.ndarray
     x: np.ndarray
     v_min: np.ndarray
     v_max: np.ndarray
+    closed: tuple[float, float] | None = None
+    lower: tuple[np.ndarray, np.ndarray] | None = None
+    upper: tuple[np.ndarray, np.ndarray] | None = None
+
+    def __post_init__(self) -> None:
+        if self.closed is None:
+            object.__setattr__(self, "closed", (float(self.x[0]), float(self.x[-1])))
+        if self.lower is None:
+            object.__setattr__(self, "lower", (self.x, self.v_min))
+        if self.upper is None:
+            object.__setattr__(self, "upper", (self.x, self.v_max))
 
     @classmethod
-    def from_boundary(cls, boundary) -> Region:  # noqa: ANN001 - labelers.indicators.Boundary
+    def from_boundary(cls, boundary, closed: tuple[float, float] | None = None) -> Region:  # noqa: ANN001 - labelers.indicators.Boundary
         both = np.isfinite(boundary.v_min) & np.isfinite(boundary.v_max)
         if not both.any():
             raise ValueError("the BoB has no sample with both velocity extremes")
-        return cls(boundary.x.copy(), boundary.x[both], boundary.v_min[both], boundary.v_max[both])
+        lo, hi = np.isfinite(boundary.v_min), np.isfinite(boundary.v_max)
+        return cls(
+            boundary.x.copy(), boundary.x[both], boundary.v_min[both], boundary.v_max[both],
+            closed, (boundary.x[lo], boundary.v_min[lo]), (boundary.x[hi], boundary.v_max[hi]),
+        )  # fmt: skip
 
-    def label(self, x: float, xdot: float) -> tuple[bool, float | None]:
-        """``(inside, signed velocity margin)``; the margin is None outside the x-extent."""
-        if not self.x[0] <= x <= self.x[-1]:
+    def label(self, x: float, xdot: float) -> tuple[bool | None, float | None]:
+        """``(inside, signed velocity margin)``: inside None where the BoB is unknown; the margin
+        is None where it is undefined (outside ``closed``, or unknown)."""
+        if not self.closed[0] <= x <= self.closed[1]:
             return False, None
-        margin = min(
-            xdot - np.interp(x, self.x, self.v_min), np.interp(x, self.x, self.v_max) - xdot
-        )
-        return bool(margin >= 0), float(margin)
+        lo, hi = (_interp(x, *curve) for curve in (self.lower, self.upper))
+        if hi is not None and xdot > hi:
+            return False, float(hi - xdot)
+        if lo is not None and xdot < lo:
+            return False, float(xdot - lo)
+        if lo is None or hi is None:
+            return None, None
+        return True, float(min(xdot - lo, hi - xdot))
+
+
+def _interp(x: float, xs: np.ndarray, vs: np.ndarray) -> float | None:
+    """``v(x)`` interpolated on the samples, None outside their range."""
+    if len(xs) == 0 or not xs[0] <= x <= xs[-1]:
+        return None
+    return float(np.interp(x, xs, vs))
 
 
 @dataclass(frozen=True)
@@ -275,8 +309,9 @@ def evaluate(
 def score(env_id: str, agent: str, region: Region, outcomes: list[Outcome],
           impulses: list[float]) -> dict:  # fmt: skip
     """The scores object (keys :data:`SCORE_KEYS`)."""
-    inside = [o.recovered for o in outcomes if region.label(o.x, o.xdot)[0]]
-    outside = [o.recovered for o in outcomes if not region.label(o.x, o.xdot)[0]]
+    labels = [region.label(o.x, o.xdot)[0] for o in outcomes]
+    inside = [o.recovered for o, a in zip(outcomes, labels) if a is True]
+    outside = [o.recovered for o, a in zip(outcomes, labels) if a is False]
     frac = lambda hits: sum(hits) / len(hits) if hits else None  # noqa: E731
     return {
         "env": env_id,
@@ -285,6 +320,7 @@ def score(env_id: str, agent: str, region: Region, outcomes: list[Outcome],
         "excess": frac(outside),
         "n_inside": len(inside),
         "n_outside": len(outside),
+        "n_unlabeled": len(outcomes) - len(inside) - len(outside),
         "max_impulse_forward_Ns": impulses[0],
         "max_impulse_backward_Ns": impulses[1],
     }
@@ -329,4 +365,14 @@ def load_region(env_id: str, path: Path | None = None) -> Region:
     heights = sorted({round(r["y"], 4) for r in rows})
     if len(heights) != 1:
         raise ValueError(f"{path}: BoB rows at several COM heights {heights}; need one")
-    return Region.from_boundary(Boundary.from_rows(rows, heights[0]))
+    return Region.from_boundary(Boundary.from_rows(rows, heights[0]), closed_range(rows))
+
+
+def closed_range(rows: list[dict]) -> tuple[float, float]:
+    """The nearest x~ beyond the BoB's valid samples, on either side, where the labeler found
+    the NLP infeasible (no velocity is balanced there); +-inf where the sweep ended in failures."""
+    ok = [r["x"] for r in rows if r["status"] == "ok"]
+    infeasible = [r["x"] for r in rows if r["status"] == "infeasible"]
+    below = [x for x in infeasible if x < min(ok)]
+    above = [x for x in infeasible if x > max(ok)]
+    return (max(below) if below else -np.inf, min(above) if above else np.inf)

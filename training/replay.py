@@ -1,31 +1,31 @@
-"""Replay of a whole-body BoB dataset's optimal recoveries in MuJoCo (issue 4, "Replay").
+"""Replay of a whole-body BoB dataset's recoveries in MuJoCo (issue 4, "Replay").
 
-Each ``ok`` point starts the MuJoCo model in its optimal trajectory's initial state with the
-generalised velocities scaled by ``scale`` and is driven by the optimal actuator controls as
-feedforward plus PD tracking of the optimal trajectory (below). The simulation runs inside
-the standing env (``FlatFootStand-v0`` / ``SegmentedFootStand-v0``): its model and data, and
-after every physics step (2 ms; the env's 10 ms control step is too coarse for the PD) its own
-``_measure`` and ``_termination``, so a fall or a stance change ends the replay exactly as it
-ends an episode.
+Each ``ok`` point starts the MuJoCo model in its optimal trajectory's initial posture with the
+generalised velocities scaled by ``scale``, and is driven to rest in two steps:
 
-Tracking: the wanted acceleration of every generalised coordinate (floating base included, so
-the foot is held where the trajectory has it) is ``qdd*(t) + w^2 (q*(t) - q) + 2 w (qd*(t) - qd)``
-(PD on the optimal trajectory, ``w`` = ``BANDWIDTH``, critically damped); the controls are the
-optimal ones ``ctrl*(t)`` plus the correction that best produces it in MuJoCo, through MuJoCo's
-own response of ``qacc`` to each control at the current state (contacts included, by finite
-differences), least squares in the mass-matrix metric, bounded by the actuator ranges (the env's
-action clip). Plain joint-torque PD does not hold even a static posture here: the near-massless
-pelvis between hip and torso rings under a diagonal gain, and with the joint block of the mass
-matrix as gain the foot, which no joint PD sees, tips within 0.5 s. After the 3 s trajectory the
-last reference sample is held.
+1. **Plan.** The labeler's own NLP re-plans a recovery from exactly that state
+   (:meth:`~bobgym.labelers.transcription.Transcription.solve_from`) with robustness margins: the
+   first of :data:`MARGINS` (COP inside its limits by ``cop`` m, normal force above ``fz`` m g,
+   friction ``friction`` m g inside the cone) that is feasible. A state with no plan at any
+   margin, not even zero, is tracked along the BoB optimum itself (its extreme trajectory).
+2. **Track.** :class:`~bobgym.training.tracking.StanceTracker`: rigid-contact inverse dynamics
+   with the COP, normal force and friction kept inside their limits, every physics step (2 ms).
 
-Recovered: no termination during the trajectory and a ``HOLD_S`` hold, and upright rest at its
-end by the rule that ``bobgym evaluate`` uses (:class:`bobgym.envs.rest.RestRule`: the COM slower
-than 0.02 m/s for the last 0.3 s, at least 0.95 of its initial height).
+The simulation runs inside the standing env (``FlatFootStand-v0`` / ``SegmentedFootStand-v0``):
+its model and data, and after every physics step its own ``_measure`` and ``_termination``, so a
+fall or a stance change ends the replay exactly as it ends an episode. Recovered: no termination
+during the 3 s plan and a ``HOLD_S`` hold of its last sample, and upright rest at the end by the
+rule that ``bobgym evaluate`` uses (:class:`bobgym.envs.rest.RestRule`).
+
+At ``shrink`` < 1 the states are inside the BoB; at :data:`OUTSIDE_SCALE` they are just outside
+it, where a feasible plan means that the labeler's optimum at that point is only local (the same
+posture recovers from a faster state).
 """
 
 from __future__ import annotations
 
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,25 +34,33 @@ import mujoco
 import numpy as np
 
 from bobgym.envs.rest import RestRule, RestTracker
-from bobgym.labelers.trajectory import Recovery, load_recoveries
+from bobgym.labelers.bob import TRANSCRIPTION, make_problem
+from bobgym.labelers.stance import ROOT
+from bobgym.labelers.trajectory import load_points
+from bobgym.labelers.transcription import Transcription, knot_times, spline
+from bobgym.training.tracking import StanceTracker
 
 ENV_IDS = {"flat": "bobgym:FlatFootStand-v0", "segmented": "bobgym:SegmentedFootStand-v0"}
-BANDWIDTH = 20.0  # rad/s, PD natural frequency (critically damped)
+#: robustness margins of the re-plan, most robust first: (cop m, fz / m g, friction / m g)
+MARGINS = ((0.02, 0.3, 0.05), (0.01, 0.2, 0.05), (0.005, 0.1, 0.03), (0.0, 0.0, 0.0))
 PRELOAD = 1e-5  # m: the optimal state has the sole exactly on the ground, where MuJoCo finds no
 #                 contact; the body starts this much lower so that the contacts exist at t = 0
 HOLD_S = 1.0
 OUTSIDE_SCALE = 1.05
 FRAME_S = 0.02  # s between video frames
+SUBSTEPS = 8  # reference samples per knot interval (linearly interpolated in between)
 
 
 @dataclass(frozen=True)
 class Outcome:
-    """Result of one replay; ``reason`` is None when it recovered."""
+    """Result of one replay; ``reason`` is None when it recovered; ``margins`` of the plan
+    tracked (None: no feasible plan, the BoB optimum was tracked)."""
 
     x: float
     direction: str
     scale: float
     reason: str | None
+    margins: tuple[float, float, float] | None
 
     @property
     def recovered(self) -> bool:
@@ -60,7 +68,7 @@ class Outcome:
 
 
 class Replayer:
-    """Replays recoveries of one whole-body model in its standing env."""
+    """Re-plans and replays recoveries of one whole-body model in its standing env."""
 
     def __init__(self, model: str, render: bool = False) -> None:
         if model not in ENV_IDS:
@@ -72,29 +80,53 @@ class Replayer:
             render_mode="rgb_array" if render else None,
         )
         self.sim = self.env.unwrapped
-        m = self.sim.model
-        self._qpos = self.sim._joint_qpos
-        self._lo, self._hi = m.actuator_ctrlrange.T
-        self._root_z = int(m.joint("rootz").qposadr[0])
-        self._mass = np.zeros((m.nv, m.nv))
-        self._response = np.zeros((m.nv, m.nu))
+        self.planners = [
+            Transcription(
+                make_problem(model, cop_margin=c, fz_min=f, friction_margin=mu),
+                **TRANSCRIPTION[model],
+            )
+            for c, f, mu in MARGINS
+        ]
+        self.problem = self.planners[-1].problem  # no margins: the BoB problem itself
+        self.tracker = StanceTracker(self.problem, self.sim.model)
+        self._root_z = int(self.sim.model.joint(ROOT[1]).qposadr[0])
 
-    def replay(self, rec: Recovery, scale: float, frames: list | None = None) -> Outcome:
-        """Replay ``rec`` from its initial state with velocities times ``scale``."""
+    def plan(self, w: np.ndarray, scale: float) -> tuple[np.ndarray, tuple | None]:
+        """Decision vector of the plan from the BoB point ``w`` at velocity ``scale``, and its
+        margins (``(w, None)`` where no margin gives a feasible plan: the BoB optimum itself is
+        tracked)."""
+        nv = self.problem.nv
+        q0, qd0 = w[:nv], scale * w[nv : 2 * nv]
+        for margins, planner in zip(MARGINS, self.planners):
+            res = planner.solve_from(q0, qd0, w)
+            if res.status == "ok":
+                return res.w, margins
+        return w, None
+
+    def replay(self, row: dict, w: np.ndarray, scale: float, frames: list | None = None) -> Outcome:
+        """Replay the BoB point (dataset ``row``, decision vector ``w``) at velocity ``scale``."""
         if not scale > 0:
             raise ValueError(f"velocity scale must be > 0, got {scale}")
+        nv = self.problem.nv
+        w_ref, margins = self.plan(np.asarray(w, dtype=float), scale)
+        tracker = self.tracker
+        times = knot_times(row["horizon"], row["n_intervals"], row["mesh_power"])
+        t_ref, *ref = spline(times, w_ref, nv, SUBSTEPS)
         sim, m, d = self.sim, self.sim.model, self.sim.data
         sim.reset(seed=0)
-        d.qpos[:] = rec.qpos[0]
+        d.qpos[:], d.qvel[:] = tracker.mujoco_state(w[:nv], scale * w[nv : 2 * nv])
         d.qpos[self._root_z] -= PRELOAD
-        d.qvel[:] = rec.qvel[0] * scale
         mujoco.mj_forward(m, d)
         dt = m.opt.timestep
-        steps = int(round((rec.t[-1] + HOLD_S) / dt))
+        steps = int(round((t_ref[-1] + HOLD_S) / dt))
         frame_every = max(1, int(round(FRAME_S / dt)))
         rest = RestTracker(RestRule(), dt, sim._measure()["com"][1])
+
+        def fail(reason: str) -> Outcome:
+            return Outcome(row["x"], row["direction"], scale, reason, margins)
+
         for k in range(steps):
-            d.ctrl[:] = self._control(rec, k * dt)
+            d.ctrl[:] = tracker.control(d, reference(t_ref, ref, k * dt))
             mujoco.mj_step(m, d)
             mujoco.mj_forward(m, d)
             state = sim._measure()
@@ -102,83 +134,74 @@ class Replayer:
             if frames is not None and k % frame_every == 0:
                 frames.append(sim.render())
             if termination is not None:
-                reason = f"{termination} at t={(k + 1) * dt:.3f}"
-                return Outcome(rec.x, rec.direction, scale, reason)
+                return fail(f"{termination} at t={(k + 1) * dt:.3f}")
             rest.update(state["com"], state["com_vel"])
         if not rest.at_rest:
-            reason = (
-                f"not in upright rest after {rec.t[-1] + HOLD_S:.1f} s: COM speed "
+            return fail(
+                f"not in upright rest after {t_ref[-1] + HOLD_S:.1f} s: COM speed "
                 f"{rest.speed:.3f} m/s, COM height {rest.height / rest.z0:.2f} of its start"
             )
-            return Outcome(rec.x, rec.direction, scale, reason)
-        return Outcome(rec.x, rec.direction, scale, None)
-
-    def _control(self, rec: Recovery, t: float) -> np.ndarray:
-        """Feedforward controls plus the correction that best gives the PD acceleration."""
-        m, d = self.sim.model, self.sim.data
-        moving = t < rec.t[-1]
-        t = min(t, rec.t[-1])
-
-        def ref(a: np.ndarray) -> np.ndarray:
-            return np.array([np.interp(t, rec.t, col) for col in a.T])
-
-        w = BANDWIDTH
-        wanted = moving * ref(rec.qacc)
-        wanted += w**2 * (ref(rec.qpos) - d.qpos) + 2 * w * (moving * ref(rec.qvel) - d.qvel)
-        ff = ref(rec.ctrl)
-        d.ctrl[:] = ff
-        mujoco.mj_forward(m, d)
-        base = d.qacc.copy()
-        for a in range(m.nu):  # MuJoCo's response of qacc to each control, contacts included
-            d.ctrl[a] = ff[a] + 1.0
-            mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 0)
-            self._response[:, a] = d.qacc - base
-            d.ctrl[a] = ff[a]
-        mujoco.mj_fullM(m, d, self._mass)
-        metric = np.linalg.cholesky(self._mass).T  # |metric x|^2 = x^T M x
-        delta = bounded_lstsq(
-            metric @ self._response, metric @ (wanted - base), self._lo - ff, self._hi - ff
-        )
-        return ff + delta
+        return Outcome(row["x"], row["direction"], scale, None, margins)
 
 
-def bounded_lstsq(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """``argmin |a x - b|`` with ``lo <= x <= hi``: components that leave their bounds are fixed
-    there and the rest solved again (exact for the few, nearly independent controls here)."""
-    x = np.zeros(a.shape[1])
-    free = np.ones(a.shape[1], dtype=bool)
-    while free.any():
-        x[free] = np.linalg.lstsq(a[:, free], b - a[:, ~free] @ x[~free], rcond=None)[0]
-        out = free & ((x < lo) | (x > hi))
-        if not out.any():
-            break
-        x[out] = np.clip(x[out], lo[out], hi[out])
-        free &= ~out
-    return x
+def reference(t_ref: np.ndarray, ref: list[np.ndarray], t: float) -> tuple[np.ndarray, ...]:
+    """Reference ``(r, rd, rdd)`` at time ``t``; after the plan its last posture, at rest."""
+    if t >= t_ref[-1]:
+        return ref[0][-1], np.zeros(ref[0].shape[1]), np.zeros(ref[0].shape[1])
+    i = min(int(np.searchsorted(t_ref, t, side="right")), len(t_ref) - 1)
+    s = (t - t_ref[i - 1]) / (t_ref[i] - t_ref[i - 1])
+    return tuple((1 - s) * a[i - 1] + s * a[i] for a in ref)
 
 
 def summary(outcomes: list[Outcome]) -> dict:
-    """Counts of a list of outcomes (one velocity scale)."""
+    """Counts of a list of outcomes (one velocity scale); ``planned``: points with a plan."""
     n = len(outcomes)
     recovered = sum(o.recovered for o in outcomes)
-    return {"n": n, "recovered": recovered, "recovered_fraction": recovered / n}
+    planned = sum(o.margins is not None for o in outcomes)
+    return {"n": n, "recovered": recovered, "recovered_fraction": recovered / n, "planned": planned}
+
+
+_REPLAYER: Replayer | None = None
+
+
+def _init_worker(model: str) -> None:
+    global _REPLAYER
+    _REPLAYER = Replayer(model)
+
+
+def _replay_job(job: tuple[dict, np.ndarray, float]) -> Outcome:
+    return _REPLAYER.replay(*job)
 
 
 def replay_dataset(
-    path: Path, model: str, shrink: float = 0.95, video: Path | None = None, n_videos: int = 3
+    path: Path,
+    model: str,
+    shrink: float = 0.95,
+    video: Path | None = None,
+    n_videos: int = 3,
+    workers: int = 1,
 ) -> dict:
     """Replay every ``ok`` point at ``shrink`` and at :data:`OUTSIDE_SCALE`; the CLI's JSON.
 
     With ``video``, the first ``n_videos`` points (at ``shrink``) are also written there as GIFs.
+    ``workers`` processes share the replays (CasADi's IPOPT must not run in threads).
     """
     if not shrink > 0:
         raise ValueError(f"--shrink must be > 0, got {shrink}")
-    recs = load_recoveries(Path(path), model)
-    if not recs:
+    if workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {workers}")
+    points = load_points(Path(path), model)
+    if not points:
         raise ValueError(f"{path}: no ok points to replay")
-    replayer = Replayer(model)
-    inside = [replayer.replay(r, shrink) for r in recs]
-    outside = [replayer.replay(r, OUTSIDE_SCALE) for r in recs]
+    jobs = [(row, w, s) for s in (shrink, OUTSIDE_SCALE) for row, w in points]
+    if workers == 1:
+        replayer = Replayer(model)
+        outcomes = [replayer.replay(*job) for job in jobs]
+    else:
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(workers, ctx, _init_worker, (model,)) as pool:
+            outcomes = list(pool.map(_replay_job, jobs))
+    inside, outside = outcomes[: len(points)], outcomes[len(points) :]
     result = {
         **summary(inside),
         "shrink": shrink,
@@ -187,25 +210,34 @@ def replay_dataset(
             for o in inside
             if not o.recovered
         ],
-        "outside": {"scale": OUTSIDE_SCALE, **summary(outside)},
+        "outside": {
+            "scale": OUTSIDE_SCALE,
+            **summary(outside),
+            "recovered_points": [
+                {"x": o.x, "direction": o.direction} for o in outside if o.recovered
+            ],
+        },
     }
     if video is not None:
-        result["videos"] = [str(p) for p in write_videos(model, recs[:n_videos], shrink, video)]
+        result["videos"] = [
+            str(p) for p in write_videos(model, points[:n_videos], shrink, Path(video))
+        ]
     return result
 
 
-def write_videos(model: str, recs: list[Recovery], scale: float, out: Path) -> list[Path]:
+def write_videos(
+    model: str, points: list[tuple[dict, np.ndarray]], scale: float, out: Path
+) -> list[Path]:
     """Render replays as GIFs in ``out``; returns the files."""
     import imageio.v2 as imageio
 
-    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     replayer = Replayer(model, render=True)
     paths = []
-    for rec in recs:
+    for row, w in points:
         frames: list = []
-        replayer.replay(rec, scale, frames)
-        path = out / f"replay_{model}_{rec.direction}_{rec.x:+.3f}.gif"
+        replayer.replay(row, w, scale, frames)
+        path = out / f"replay_{model}_{row['direction']}_{row['x']:+.3f}.gif"
         imageio.mimsave(path, frames, duration=FRAME_S)
         paths.append(path)
     replayer.env.close()

@@ -4,7 +4,9 @@ Units SI. Paper (X forward, Y up) = MuJoCo (x, z); joint axes along y. See model
 -->
 <mujoco model="flat_foot_biped">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast"/>
+  <!-- elliptic friction cones with impratio 10: MuJoCo's recommended setting against the creep of
+       soft frictional contacts (see README) -->
+  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>
   <default>
     <joint damping="0" armature="0" limited="true"/>
     <geom contype="1" conaffinity="0" condim="3" friction="0.8 0.005 0.0001"
@@ -43,56 +45,61 @@ Units SI. Paper (X forward, Y up) = MuJoCo (x, z); joint axes along y. See model
   </custom>
   <worldbody>
     <light pos="0 -2 4" dir="0 1 -1" directional="true"/>
-    <geom name="floor" type="plane" size="10 2 0.1" material="grid" contype="1" conaffinity="1"/>
-    <!-- Floating base: the thigh frame at the hip (three planar DOF). Both legs are merged into
-         one chain: thigh, shank and foot carry the mass and inertia of two legs. -->
-    <body name="thigh" pos="0 0 1.03170702">
-      <joint name="rootx" type="slide" axis="1 0 0" limited="false"/>
-      <joint name="rootz" type="slide" axis="0 0 1" limited="false"/>
-      <joint name="rooty" type="hinge" axis="0 1 0" limited="false"/>
-      <inertial pos="0 0 -0.196334387" mass="11.34" diaginertia="0.24324003 0.24324003 0.24324003"/>
-      <geom name="thigh" type="capsule" fromto="0 0 0 0 0 -0.453428146" size="0.06"/>
-      <camera name="side" pos="0 -3.2 0" xyaxes="1 0 0 0 0 1" mode="trackcom"/>
-      <body name="pelvis">
-        <joint name="hip" axis="0 1 0" range="-30 120" armature="0.1"/>
-        <inertial pos="0 0 0" mass="0.001" diaginertia="1e-07 1e-07 1e-07"/>
-        <geom name="pelvis" type="capsule" fromto="0 0 0 0 0 0.0925363563" size="0.07"/>
-        <body name="trunk" pos="0 0 0.0925363563">
-          <joint name="torso" axis="0 1 0" range="-30 80" armature="0.1"/>
-          <inertial pos="0 0 0.241127536" mass="38.4416" diaginertia="2.68679521 2.68679521 2.68679521"/>
-          <geom name="trunk" type="capsule" fromto="0 0 0 0 0 0.440473056"
-                size="0.09"/>
-          <geom name="head" type="sphere" pos="0 0 0.600473056" size="0.1"/>
-          <site name="trunk_com" pos="0 0 0.241127536"/>
-        </body>
-      </body>
-      <body name="shank" pos="0 0 -0.453428146">
-        <joint name="knee" axis="0 1 0" range="0 140"/>
-        <inertial pos="0 0 -0.197135752" mass="5.2731" diaginertia="0.0996861649 0.0996861649 0.0996861649"/>
-        <geom name="shank" type="capsule" fromto="0 0 0 0 0 -0.435278873" size="0.05"/>
-        <body name="foot" pos="0 0 -0.455278873">
-          <joint name="ankle" axis="0 1 0" range="-20 50"/>
-          <inertial pos="0.039 0 -0.0615" mass="1.6243" diaginertia="0.00777419725 0.00777419725 0.00777419725"/>
-          <geom class="visual" type="capsule" size="0.02" material="foot"
-                fromto="-0.081 0 -0.093 0 0 0"/>
-          <geom class="visual" type="capsule" size="0.02" material="foot"
-                fromto="0 0 0 0.078 0 -0.093"/>
-          <geom class="visual" type="box" size="0.0795 0.05 0.015" material="foot"
-                pos="-0.0015 0 -0.108"/>
-          <geom name="heel" class="contact" pos="-0.081 0 -0.118"/>
-          <geom name="ball" class="contact" pos="0.078 0 -0.118"/>
-          <site name="heel" pos="-0.081 0 -0.123"/>
-          <site name="ball" pos="0.078 0 -0.123"/>
-          <site name="ankle" pos="0 0 0"/>
-          <!-- the metatarsal joint sits at the ball, at ground level -->
-          <body name="toe" pos="0.078 0 -0.123">
-            <inertial pos="0.037 0 0.005" mass="0.02" diaginertia="9.12666667e-06 9.12666667e-06 9.12666667e-06"/>
-            <geom class="visual" type="box" size="0.037 0.045 0.005" material="foot"
-                  pos="0.037 0 0.005"/>
-            <geom name="toe" class="contact" pos="0.074 0 0.005"/>
-            <site name="toe_tip" pos="0.074 0 0"/>
+    <geom name="floor" type="plane" size="10 2 0.1" material="grid" contype="1" conaffinity="1" solref="0.005 1"/>
+    <!-- Floating base: the foot frame at the ankle (three planar DOF). The tree is rooted at the
+         foot, the body that touches the ground: MuJoCo's contact constraint leaves out the J'qd
+         term, which is zero for a resting root but large for a sole far down a swinging tree
+         (see README). Both legs are merged into one chain: foot, shank and thigh carry the mass
+         and inertia of two legs. Ankle and knee turn the parent (proximal) segment about -y, so
+         their angles keep the anatomical signs of a pelvis-rooted chain. -->
+    <body name="foot" pos="0 0 0.123">
+      <joint name="footx" type="slide" axis="1 0 0" limited="false"/>
+      <joint name="footz" type="slide" axis="0 0 1" limited="false"/>
+      <joint name="footy" type="hinge" axis="0 1 0" limited="false"/>
+      <inertial pos="0.039 0 -0.0615" mass="1.6243" diaginertia="0.00777419725 0.00777419725 0.00777419725"/>
+      <camera name="side" pos="0 -3.2 0.8" xyaxes="1 0 0 0 0 1" mode="trackcom"/>
+      <geom class="visual" type="capsule" size="0.02" material="foot"
+            fromto="-0.081 0 -0.093 0 0 0"/>
+      <geom class="visual" type="capsule" size="0.02" material="foot"
+            fromto="0 0 0 0.078 0 -0.093"/>
+      <geom class="visual" type="box" size="0.0795 0.05 0.015" material="foot"
+            pos="-0.0015 0 -0.108"/>
+      <geom name="heel" class="contact" pos="-0.081 0 -0.118"/>
+      <geom name="ball" class="contact" pos="0.078 0 -0.118"/>
+      <site name="heel" pos="-0.081 0 -0.123"/>
+      <site name="ball" pos="0.078 0 -0.123"/>
+      <site name="ankle" pos="0 0 0"/>
+      <body name="shank">
+        <joint name="ankle" axis="0 -1 0" range="-20 50"/>
+        <inertial pos="0 0 0.258143121" mass="5.2731" diaginertia="0.0996861649 0.0996861649 0.0996861649"/>
+        <geom name="shank" type="capsule" fromto="0 0 0.02 0 0 0.455278873" size="0.05"/>
+        <body name="thigh" pos="0 0 0.455278873">
+          <joint name="knee" axis="0 -1 0" range="0 140"/>
+          <inertial pos="0 0 0.257093759" mass="11.34" diaginertia="0.24324003 0.24324003 0.24324003"/>
+          <geom name="thigh" type="capsule" fromto="0 0 0 0 0 0.453428146" size="0.06"/>
+          <body name="pelvis" pos="0 0 0.453428146">
+            <joint name="hip" axis="0 1 0" range="-30 120" armature="0.1"/>
+            <inertial pos="0 0 0" mass="0.001" diaginertia="1e-07 1e-07 1e-07"/>
+            <geom name="pelvis" type="capsule" fromto="0 0 0 0 0 0.0925363563" size="0.07"/>
+            <body name="trunk" pos="0 0 0.0925363563">
+              <joint name="torso" axis="0 1 0" range="-30 80" armature="0.1"/>
+              <inertial pos="0 0 0.241127536" mass="38.4416" diaginertia="2.68679521 2.68679521 2.68679521"/>
+              <geom name="trunk" type="capsule" fromto="0 0 0 0 0 0.440473056"
+                    size="0.09"/>
+              <geom name="head" type="sphere" pos="0 0 0.600473056"
+                    size="0.1"/>
+              <site name="trunk_com" pos="0 0 0.241127536"/>
+            </body>
           </body>
         </body>
+      </body>
+      <!-- the metatarsal joint sits at the ball, at ground level -->
+      <body name="toe" pos="0.078 0 -0.123">
+        <inertial pos="0.037 0 0.005" mass="0.02" diaginertia="9.12666667e-06 9.12666667e-06 9.12666667e-06"/>
+        <geom class="visual" type="box" size="0.037 0.045 0.005" material="foot"
+              pos="0.037 0 0.005"/>
+        <geom name="toe" class="contact" pos="0.074 0 0.005"/>
+        <site name="toe_tip" pos="0.074 0 0"/>
       </body>
     </body>
   </worldbody>

@@ -7,7 +7,9 @@ Units SI. Paper (X forward, Y up) = MuJoCo (x, z); joint axes along y. See model
 -->
 <mujoco model="footed_lip">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast"/>
+  <!-- elliptic friction cones with impratio 10: MuJoCo's recommended setting against the creep of
+       soft frictional contacts (see README) -->
+  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>
   <default>
     <joint damping="0" armature="0" limited="true"/>
     <geom contype="1" conaffinity="0" condim="3" friction="0.8 0.005 0.0001"
@@ -44,7 +46,7 @@ Units SI. Paper (X forward, Y up) = MuJoCo (x, z); joint axes along y. See model
   </custom>
   <worldbody>
     <light pos="0 -2 4" dir="0 1 -1" directional="true"/>
-    <geom name="floor" type="plane" size="10 2 0.1" material="grid" contype="1" conaffinity="1"/>
+    <geom name="floor" type="plane" size="10 2 0.1" material="grid" contype="1" conaffinity="1" solref="0.005 1"/>
     <!-- The foot stays flat (mode 1) by the LIP's own assumption: it is fixed to the ground, and
          the environment checks the LIP's constraints (COP within the foot, friction) itself. -->
     <body name="lip_foot">

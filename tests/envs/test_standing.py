@@ -145,7 +145,7 @@ def test_push_pulse_delivers_its_impulse(env_id):
     env = gym.make(env_id, random_pushes=False, reset_noise_scale=0.0).unwrapped
     env.model.opt.gravity[:] = 0.0
     env.reset(seed=0, options={"push": {"magnitude": 120.0, "duration": 0.1, "onset": 0.05}})
-    env.data.qpos[env.model.joint("rootz").qposadr[0]] += 0.5
+    env.data.qpos[env.model.joint("footz").qposadr[0]] += 0.5
     mujoco.mj_forward(env.model, env.data)
     for _ in range(20):
         _, _, _, _, info = env.step(np.zeros(env.action_space.shape))

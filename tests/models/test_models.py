@@ -22,7 +22,7 @@ def test_biped_mass_sites_and_home_com(name):
     model = load_model(name)
     data = mujoco.MjData(model)
     stand(model, data)
-    root = model.body("thigh").id
+    root = model.body("foot").id  # the root of the tree
     assert model.body_subtreemass[root] == pytest.approx(56.7, abs=1e-8)
     assert data.site("heel").xpos[[0, 2]] == pytest.approx([-0.081, 0.0], abs=1e-8)
     assert data.site("ball").xpos[[0, 2]] == pytest.approx([0.078, 0.0], abs=1e-8)
@@ -88,11 +88,24 @@ def test_sign_convention_of_foot_and_toe_angles():
     model = load_model("segmented")
     data = mujoco.MjData(model)
     stand(model, data)
-    data.qpos[model.joint("ankle").qposadr[0]] = 0.3  # plantarflex: the heel rises
+    data.qpos[model.joint("footy").qposadr[0]] = 0.3  # MuJoCo pitch of the root: the heel rises
     data.qpos[model.joint("toe").qposadr[0]] = 0.3  # toe extended by as much: toe stays flat
     mujoco.mj_kinematics(model, data)
     theta_foot, theta_toe = foot_angles(model, data)
     assert theta_foot == pytest.approx(-0.3) and theta_toe == pytest.approx(0.0, abs=1e-12)
+    assert data.site("heel").xpos[2] > 0.01
+
+
+def test_reversed_joints_keep_anatomical_signs():
+    """Ankle and knee turn their proximal segment in the foot-rooted tree, with the signs of a
+    pelvis-rooted chain: with the foot flat, plantarflexion (+) tilts the shank back, and knee
+    flexion (+) of a vertical shank moves the hip behind the knee."""
+    model = load_model("segmented")
+    data = mujoco.MjData(model)
+    stand(model, data, {"ankle": 0.2})
+    assert data.body("thigh").xpos[0] < -0.05  # the knee
+    stand(model, data, {"knee": 0.5})
+    assert data.body("pelvis").xpos[0] < -0.1  # the hip
 
 
 def test_model_names_and_hashes():
@@ -106,17 +119,17 @@ def test_model_names_and_hashes():
 
 
 @pytest.mark.parametrize(
-    ("ankle", "toe", "mode"),
+    ("foot_pitch", "toe", "mode"),
     [(0.0, 0.0, 1), (0.3, 0.3, 2), (-0.2, 0.0, 4), (0.0, 0.3, 5), (0.3, 0.5, 7)],
 )
-def test_contact_mode_of_model_postures(ankle, toe, mode):
+def test_contact_mode_of_model_postures(foot_pitch, toe, mode):
     """Foot and toe postures of the MuJoCo model map to the paper's modes."""
     from bobgym.models.contact_modes import contact_mode
 
     model = load_model("segmented")
     data = mujoco.MjData(model)
     stand(model, data)
-    data.qpos[model.joint("ankle").qposadr[0]] = ankle
+    data.qpos[model.joint("footy").qposadr[0]] = foot_pitch  # the root: MuJoCo pitch of the foot
     data.qpos[model.joint("toe").qposadr[0]] = toe
     mujoco.mj_kinematics(model, data)
     assert contact_mode(*foot_angles(model, data)) == mode

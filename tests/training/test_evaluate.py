@@ -10,7 +10,14 @@ import pytest
 
 from bobgym.cli import main
 from bobgym.training.agents import load_agent
-from bobgym.training.evaluate import Protocol, Region, evaluate, load_region, solve_lean
+from bobgym.training.evaluate import (
+    Protocol,
+    Region,
+    closed_range,
+    evaluate,
+    load_region,
+    solve_lean,
+)
 from bobgym.training.train import make_env
 
 
@@ -78,8 +85,9 @@ def test_scripted_agent_scores_exactly():
     assert s["excess"] == 15 / 22  # -0.65 at 3 postures, 6 of 8 at the 2 outer postures
     assert 0.69 <= s["max_impulse_forward_Ns"] <= 0.7  # the capacity: 0.7 m/s x 1 kg
     assert s["max_impulse_backward_Ns"] == pytest.approx(0.65)  # every grid push survived
-    assert list(s) == ["env", "agent", "coverage", "excess", "n_inside", "n_outside",
+    assert list(s) == ["env", "agent", "coverage", "excess", "n_inside", "n_outside", "n_unlabeled",
                        "max_impulse_forward_Ns", "max_impulse_backward_Ns"]  # fmt: skip
+    assert s["n_unlabeled"] == 0
     assert result.skipped == []
 
 
@@ -87,6 +95,31 @@ def test_region_labels_and_margin():
     assert REGION.label(0.0, 0.4) == (True, pytest.approx(0.6))
     assert REGION.label(0.0, -0.6) == (False, pytest.approx(-0.1))
     assert REGION.label(0.15, 0.0) == (False, None)
+
+
+def test_where_the_labeler_failed_states_are_unlabelled_not_outside():
+    """v_min failed beyond x = 0.1 (its sweep stopped on failures), v_max is known up to 0.2 and
+    x = 0.3 was proved infeasible: a solver failure is never a label."""
+    region = Region(
+        grid=np.array([-0.1, 0.0, 0.1, 0.2, 0.3]),
+        x=np.array([-0.1, 0.0, 0.1]),
+        v_min=np.array([-0.5, -0.5, -0.5]),
+        v_max=np.array([1.0, 1.0, 1.0]),
+        closed=(-0.1, 0.3),
+        lower=(np.array([-0.1, 0.0, 0.1]), np.array([-0.5, -0.5, -0.5])),
+        upper=(np.array([-0.1, 0.0, 0.1, 0.2]), np.array([1.0, 1.0, 1.0, 0.6])),
+    )
+    assert region.label(0.15, 0.0) == (None, None)  # below v_max, v_min unknown
+    assert region.label(0.2, 0.7) == (False, pytest.approx(-0.1))  # above the known v_max
+    assert region.label(0.25, 0.0) == (None, None)  # neither extreme known, not yet closed
+    assert region.label(0.35, 0.0) == (False, None)  # beyond the proved x-extent
+
+
+def test_closed_range_comes_from_infeasible_rows_only():
+    rows = [{"x": x, "status": s} for x, s in
+            [(-0.2, "infeasible"), (-0.1, "max_iter"), (0.0, "ok"), (0.1, "ok"),
+             (0.2, "failed_check"), (0.3, "failed_check")]]  # fmt: skip
+    assert closed_range(rows) == (-0.2, np.inf)
 
 
 def test_solve_lean_reports_unreachable_positions():
@@ -161,7 +194,7 @@ def test_pretrained_agent_loads_and_stands(env_id):
     """The shipped agent loads (model hash checked) and keeps a quiet stance for 2 s."""
     import gymnasium as gym
 
-    env = gym.make(f"bobgym:{env_id}")
+    env = gym.make(f"bobgym:{env_id}", random_pushes=False)  # quiet: no training pushes
     agent = load_agent("pretrained", env_id, env.unwrapped)
     obs, _ = env.reset(seed=0)
     for _ in range(200):

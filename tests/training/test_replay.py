@@ -1,6 +1,5 @@
-"""Replay of BoB recoveries in MuJoCo: the tracking holds a rest, a hard kick fails, bad input."""
+"""Replay of BoB recoveries in MuJoCo: inside states recover, hard kicks fail, bad input."""
 
-import dataclasses
 import json
 import subprocess
 import sys
@@ -9,8 +8,8 @@ import numpy as np
 import pytest
 
 from bobgym.labelers.bob import BobConfig, run_bob
-from bobgym.labelers.trajectory import load_recoveries
-from bobgym.training.replay import OUTSIDE_SCALE, Replayer, replay_dataset
+from bobgym.labelers.trajectory import load_points
+from bobgym.training.replay import MARGINS, OUTSIDE_SCALE, Replayer, reference, replay_dataset
 
 
 @pytest.fixture(scope="module")
@@ -22,44 +21,47 @@ def dataset(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def recovery(dataset):
-    return load_recoveries(dataset, "flat")[0]
+def replayer():
+    return Replayer("flat")
 
 
-def held(rec, kick=0.0):
-    """The recovery's final rest state held for the whole horizon, started with ``kick`` times
-    the optimal initial velocity."""
-    n = len(rec.t)
-    qvel = np.zeros_like(rec.qvel)
-    qvel[0] = kick * rec.qvel[0]
-    return dataclasses.replace(
-        rec,
-        qpos=np.repeat(rec.qpos[-1:], n, axis=0),
-        qvel=qvel,
-        qacc=np.zeros_like(rec.qacc),
-        ctrl=np.repeat(rec.ctrl[-1:], n, axis=0),
-    )
-
-
-def test_tracking_brings_a_mild_push_to_rest(recovery):
-    # 0.1 of the optimal initial velocity (~0.07 m/s COM); feedforward alone (BANDWIDTH 0) tips
-    outcome = Replayer("flat").replay(held(recovery, kick=0.1), 1.0)
+@pytest.mark.parametrize("direction", ["max", "min"])
+def test_home_point_recovers_just_inside_the_bob(dataset, replayer, direction):
+    """The issue's check at the home point: 0.95 of the extreme velocity comes to rest, along a
+    re-plan with margins (20 mm COP forward; the backward one only has 10 mm)."""
+    row, w = next(p for p in load_points(dataset, "flat") if p[0]["direction"] == direction)
+    outcome = replayer.replay(row, w, 0.95)
     assert outcome.recovered, outcome.reason
+    assert outcome.margins in MARGINS[:2]
 
 
-def test_hard_kick_does_not_recover(recovery):
-    outcome = Replayer("flat").replay(held(recovery, kick=3.0), 1.0)
+def test_twice_the_extreme_velocity_has_no_plan_and_falls(dataset, replayer):
+    row, w = load_points(dataset, "flat")[0]
+    outcome = replayer.replay(row, w, 2.0)
+    assert outcome.margins is None  # no margin, not even zero, gives a recovery: outside the BoB
     assert not outcome.recovered and outcome.reason
+
+
+def test_reference_interpolates_and_holds_the_last_posture():
+    t = np.array([0.0, 1.0, 2.0])
+    r = np.array([[0.0], [1.0], [3.0]])
+    ref = [r, r + 10, r + 20]
+    assert [a[0] for a in reference(t, ref, 1.5)] == [2.0, 12.0, 22.0]
+    assert [a[0] for a in reference(t, ref, 0.0)] == [0.0, 10.0, 20.0]
+    assert [a[0] for a in reference(t, ref, 2.5)] == [3.0, 0.0, 0.0]  # at rest after the plan
 
 
 def test_dataset_replay_counts_every_ok_point(dataset):
     res = replay_dataset(dataset, "flat", shrink=0.95)
-    n = len(load_recoveries(dataset, "flat"))
+    n = len(load_points(dataset, "flat"))
     assert res["n"] == n == 2
     assert res["recovered"] + len(res["failures"]) == n
     assert res["recovered_fraction"] == res["recovered"] / n
+    assert res["planned"] == n  # both inside states have a plan
     assert all(f["direction"] in ("max", "min") and f["reason"] for f in res["failures"])
-    assert res["outside"]["scale"] == OUTSIDE_SCALE and res["outside"]["n"] == n
+    out = res["outside"]
+    assert out["scale"] == OUTSIDE_SCALE and out["n"] == n
+    assert len(out["recovered_points"]) == out["recovered"]
 
 
 def test_video_writes_gifs(dataset, tmp_path):

@@ -1,0 +1,64 @@
+"""The replay tracker: rigid-contact inverse dynamics of the labeler's own model, as a QP."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from bobgym.labelers.bob import make_problem
+from bobgym.labelers.contact import cop_limit_surfaces
+from bobgym.models import load_model
+from bobgym.training.tracking import COP_MARGIN, StanceTracker
+
+
+@pytest.fixture(scope="module", params=["flat", "segmented"])
+def setup(request):
+    name = request.param
+    problem = make_problem(name)
+    model = load_model(name)
+    return problem, model, StanceTracker(problem, model)
+
+
+def sample(problem, rng):
+    """A crouched stance state near home, and a mild acceleration (COP near the ankle)."""
+    r = np.zeros(problem.nv)
+    r[problem.index("knee")], r[problem.index("ankle")] = 0.2, -0.1
+    rd = 0.05 * rng.standard_normal(problem.nv)
+    rdd = 0.2 * rng.standard_normal(problem.nv)
+    if problem.segmented:  # foot and toe flat and at rest
+        for name in ("theta1", "toe"):
+            r[problem.index(name)] = rd[problem.index(name)] = rdd[problem.index(name)] = 0.0
+    return r, rd, rdd
+
+
+def test_on_the_reference_the_controls_are_the_labelers_torques(setup):
+    problem, model, tracker = setup
+    r, rd, rdd = sample(problem, np.random.default_rng(0))
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = tracker.mujoco_state(r, rd)
+    mujoco.mj_forward(model, data)
+    got_r, got_rd = tracker.state(data, (r, rd, rdd))
+    np.testing.assert_allclose(got_r, r, atol=1e-12)
+    np.testing.assert_allclose(got_rd, rd, atol=1e-12)
+    assert abs(float(problem.quantities(r=r, rd=rd, rdd=rdd)["px"])) < 0.05  # inside
+    ctrl = tracker.control(data, (r, rd, rdd))
+    tau = np.array(problem.quantities(r=r, rd=rd, rdd=rdd)["tau"]).ravel()[tracker.actuated]
+    np.testing.assert_allclose(ctrl, tau / tracker.gear, atol=1e-6)
+    np.testing.assert_allclose(tracker.rdd, rdd, atol=1e-8)
+
+
+def test_a_far_reference_gets_the_nearest_acceleration_with_the_cop_inside(setup):
+    problem, model, tracker = setup
+    r, rd, rdd = sample(problem, np.random.default_rng(1))
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = tracker.mujoco_state(r, rd)
+    mujoco.mj_forward(model, data)
+    far = r.copy()
+    far[problem.index("ankle")] += 0.5  # a 0.5 rad ankle error asks for a huge ankle torque
+    tracker.control(data, (far, rd, rdd))
+    o = problem.quantities(r=r, rd=rd, rdd=tracker.rdd)
+    px, fz = float(o["px"]), float(o["fy"])
+    lo, hi = -problem.foot.hl, problem.foot.fl - problem.foot.hl
+    if problem.segmented:  # the foot is flat: its limits are the flat ones up to the toe
+        lo, hi = (float(v) for v in cop_limit_surfaces(0.0, float(o["t2"]), problem.foot))
+    assert lo + COP_MARGIN - 1e-6 <= px <= hi - COP_MARGIN + 1e-6
+    assert fz > 0 and tracker.rdd[problem.index("ankle")] > 0  # it still turns the right way

@@ -1,0 +1,162 @@
+"""Tracking of a planned whole-body recovery in MuJoCo: rigid-contact inverse dynamics as a QP.
+
+The controller works in the labeler's stance coordinates ``r`` (:class:`~bobgym.labelers.stance.
+StanceModel`: the joint angles, and theta1 for the rocking segmented foot). Every physics step it
+projects MuJoCo's state onto them, asks for the acceleration
+
+    rdd_want = rdd*(t) + w^2 (r*(t) - r) + 2 w (rd*(t) - rd)          (critically damped PD)
+
+and takes the nearest ``rdd`` (in the stance-space mass metric) whose rigid-contact ground
+reaction keeps the COP ``COP_MARGIN`` inside its limits, the normal force above ``FZ_MIN`` m g and
+the friction within ``FRICTION_USE`` of the cone, with every joint torque in its actuator range.
+The reaction, COP and torques are the BoB problem's own Newton-Euler expressions (affine in
+``rdd``: exact constraints, linearised only through the segmented foot's COP-on-toe blend), so
+the controller asks MuJoCo for nothing that the labeler's model would not allow. COP limits are
+soft (a slack at a high price) so that a state already past them still gets the closest torques.
+The joint torques of that ``rdd`` are the controls.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import mujoco
+import numpy as np
+
+from bobgym.labelers.compiled import compiled
+from bobgym.labelers.contact import cop_limit_surfaces, flat_limits
+from bobgym.labelers.stance import ROOT
+from bobgym.models.contact_modes import FOOT_FLAT
+
+BANDWIDTH = 10.0  # rad/s, natural frequency of the PD on the stance coordinates
+COP_MARGIN = 0.005  # m the COP is kept inside its limits
+FZ_MIN = 0.05  # fraction of m g: the normal force floor
+FRICTION_USE = 0.97  # fraction of the friction cone used
+SLACK_PRICE = 1e6  # weight of a COP-limit violation (per m^2, in the metric's units)
+
+
+class StanceTracker:
+    """Tracks a stance-coordinate reference ``(t, r, rd, rdd)`` on a MuJoCo whole-body model."""
+
+    def __init__(self, problem, model: mujoco.MjModel) -> None:  # noqa: ANN001 - WholeBodyProblem
+        self.problem, self.model = problem, model
+        st = problem.stance
+        n = st.nr
+        self.n = n
+        r, rd, rdd = st.r, st.rd, st.rdd
+        o = problem.quantities(r=r, rd=rd, rdd=rdd)
+        self.actuated = [int(model.jnt_dofadr[model.actuator_trnid[a, 0]]) for a in range(model.nu)]
+        self.gear = model.actuator_gear[:, 0].copy()
+        self.tau_lo, self.tau_hi = (model.actuator_ctrlrange * self.gear[:, None]).T
+        if problem.segmented:
+            lo, hi = cop_limit_surfaces(r[problem.index("theta1")], o["t2"], problem.foot)
+        else:
+            lo, hi = flat_limits(problem.foot)
+        # fz, fx, moment (px fz) and the actuated torques: affine in rdd
+        lin = ca.vertcat(o["fy"], o["fx"], o["px"] * o["fy"], o["tau"][self.actuated])
+        jac = st.to_mujoco(r, rd, rdd)
+        qd_jac = ca.jacobian(jac[1], rd)  # dq/dr: MuJoCo velocities of the stance rates
+        fn = ca.Function(
+            "tracking", [r, rd, rdd], [lin, ca.jacobian(lin, rdd), ca.vertcat(lo, hi), qd_jac]
+        )
+        self._fn = compiled(fn)
+        self._mass = np.zeros((model.nv, model.nv))
+        self.mg = problem.mg
+        self._qp = ca.conic(
+            "tracking_qp",
+            "qrqp",  # CasADi's own active-set QP solver: dense, small, silent
+            {"h": ca.Sparsity.dense(n + 2, n + 2), "a": ca.Sparsity.dense(6 + model.nu, n + 2)},
+            {
+                "print_iter": False,
+                "print_header": False,
+                "print_info": False,
+                "error_on_fail": False,
+            },  # fmt: skip
+        )
+        self._theta1 = problem.index("theta1") if problem.segmented else None
+        self._joint_qpos = [int(model.jnt_qposadr[model.dof_jntid[d]]) for d in st.joint_dofs]
+        self._foot_pitch = int(model.joint(ROOT[2]).dofadr[0])
+        self._ankle = [model.joint(int(model.dof_jntid[d])).name for d in st.joint_dofs].index(
+            "ankle"
+        )
+
+    def fold(self, r: np.ndarray, rd: np.ndarray) -> tuple[float, float]:
+        """The part of a planned foot angle theta1 (and its rate) inside the paper's flat band:
+        heel-pad deformation, which MuJoCo's rigid foot shows as the ankle angle instead (the
+        shank keeps its world angle); zero for the flat foot."""
+        if self._theta1 is None:
+            return 0.0, 0.0
+        lo, hi = FOOT_FLAT
+        return float(np.clip(r[0], lo, hi)), float(rd[0]) if lo < r[0] < hi else 0.0
+
+    def state(
+        self, data: mujoco.MjData, ref: tuple[np.ndarray, ...]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """MuJoCo's state projected onto the stance coordinates ``(r, rd)`` of the reference."""
+        r = data.qpos[self._joint_qpos].copy()
+        rd = data.qvel[self._joint_qpos].copy()
+        p, pd = data.qpos[self._foot_pitch], data.qvel[self._foot_pitch]
+        if self._theta1 is None:  # the flat foot's soft-contact wobble is folded into the
+            r[self._ankle] -= p  # ankle (the shank's world angle is what the rigid model's
+            rd[self._ankle] -= pd  # ankle angle means)
+            return r, rd
+        f, fd = self.fold(ref[0], ref[1])
+        a = self._ankle + 1
+        r, rd = np.insert(r, 0, -p + f), np.insert(rd, 0, -pd + fd)  # theta1 = -MuJoCo pitch
+        r[a] -= f
+        rd[a] -= fd
+        return r, rd
+
+    def mujoco_state(self, r: np.ndarray, rd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """MuJoCo ``(qpos, qvel)`` of a planned stance state (the inverse of :meth:`state`)."""
+        r, rd = np.array(r, dtype=float), np.array(rd, dtype=float)
+        if self._theta1 is not None:
+            f, fd = self.fold(r, rd)
+            a = self._ankle + 1
+            r[0], r[a], rd[0], rd[a] = r[0] - f, r[a] + f, rd[0] - fd, rd[a] + fd
+        qpos, qvel, _ = self.problem.stance.full(r, rd)
+        return qpos, qvel
+
+    def control(self, data: mujoco.MjData, ref: tuple[np.ndarray, np.ndarray, np.ndarray]):
+        """Actuator controls for the reference sample ``ref = (r*, rd*, rdd*)``."""
+        r, rd = self.state(data, ref)
+        r_ref, rd_ref, rdd_ref = ref
+        w = BANDWIDTH
+        want = rdd_ref + w**2 * (r_ref - r) + 2 * w * (rd_ref - rd)
+        lin, jac, limits, qd_jac = (np.array(v) for v in self._fn(r, rd, rdd_ref))
+        lin = lin.ravel() - jac @ rdd_ref  # the affine pieces at rdd = 0
+        lo, hi = limits.ravel()
+        mujoco.mj_fullM(self.model, data, self._mass)
+        metric = qd_jac.T @ self._mass @ qd_jac  # stance-space mass matrix
+        n = self.n
+        h = np.zeros((n + 2, n + 2))
+        h[:n, :n] = 2 * metric
+        h[n:, n:] = 2 * SLACK_PRICE * self.mg * np.eye(2)
+        g = np.zeros(n + 2)
+        g[:n] = -2 * metric @ want
+        fz, fx, mom, tau = lin[0], lin[1], lin[2], lin[3:]
+        jz, jx, jm, jt = jac[0], jac[1], jac[2], jac[3:]
+        mu = FRICTION_USE * self.problem.foot.mu
+        lo_c, hi_c = lo + COP_MARGIN, hi - COP_MARGIN
+        rows = [
+            (jz, 0.0, FZ_MIN * self.mg - fz, np.inf),  # normal force floor
+            (mu * jz - jx, 0.0, fx - mu * fz, np.inf),  # friction, both ways
+            (mu * jz + jx, 0.0, -fx - mu * fz, np.inf),
+            (jm - lo_c * jz, (1.0, 0.0), lo_c * fz - mom, np.inf),  # COP >= lo, slack 1
+            (hi_c * jz - jm, (0.0, 1.0), mom - hi_c * fz, np.inf),  # COP <= hi, slack 2
+        ]
+        a = np.zeros((6 + self.model.nu, n + 2))
+        lba, uba = np.zeros(6 + self.model.nu), np.zeros(6 + self.model.nu)
+        for i, (coef, slack, lb, ub) in enumerate(rows):
+            a[i, :n] = coef
+            a[i, n:] = slack
+            lba[i], uba[i] = lb, ub
+        a[5, n:] = 0.0  # spare row: keeps the sparsity fixed (slacks have simple bounds)
+        lba[5], uba[5] = -np.inf, np.inf
+        a[6:, :n] = jt
+        lba[6:], uba[6:] = self.tau_lo - tau, self.tau_hi - tau
+        lbx = np.concatenate([np.full(n, -np.inf), np.zeros(2)])
+        sol = self._qp(h=h, g=g, a=a, lba=lba, uba=uba, lbx=lbx, ubx=np.full(n + 2, np.inf))
+        rdd = np.array(sol["x"]).ravel()[:n]
+        self.rdd = rdd  # the chosen stance acceleration (for diagnostics)
+        torque = np.clip(tau + jt @ rdd, self.tau_lo, self.tau_hi)
+        return torque / self.gear
