@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from bobgym.labelers.dynamics import RigidBodyModel
+from bobgym.models.posture import pitch_coefficients
 
 ROCK_DELTA = 0.02  # rad, smoothness of the heel/ball pivot switch (within the flat band)
 ROOT = ("footx", "footz", "footy")  # the floating base: the foot
@@ -87,17 +88,11 @@ class StanceModel:
         self._stance_map()
         self._newton_euler()
 
-    def _pitch_coeff(self, body: int) -> np.ndarray:
-        """Body pitch is linear in q for a planar chain: its (constant) gradient."""
-        rb = self.rb
-        grad = ca.substitute(ca.jacobian(pitch(rb.bodies[body].rot), rb.q), rb.q, self.model.qpos0)
-        return np.array(ca.evalf(grad)).ravel()
-
     def _stance_map(self) -> None:
         m, rb, r = self.model, self.rb, self.r
         joints = r[1:] if self.rocking else r
         theta1 = r[0] if self.rocking else ca.SX(0)
-        coeff = self._pitch_coeff(m.body("foot").id)
+        coeff = pitch_coefficients(m, "foot")
         q = ca.SX.zeros(m.nv)
         for k, d in enumerate(self.joint_dofs):
             q[d] = joints[k]
@@ -135,7 +130,7 @@ class StanceModel:
             a = ca.jacobian(c, r) @ rdd + ca.jacobian(v, r) @ rd
             com[b] = c
             acc_g[b] = (a[0], a[2] + g)  # a - gravity, x and z
-            alpha[b] = ca.dot(ca.DM(self._pitch_coeff(b)), self.qdd)
+            alpha[b] = ca.dot(ca.DM(pitch_coefficients(m, b)), self.qdd)
             rot = np.zeros(9)
             mujoco.mju_quat2Mat(rot, m.body_iquat[b])
             rot = rot.reshape(3, 3)

@@ -186,6 +186,17 @@ def custom(extra: dict[str, float]) -> str:
     return f"  <custom>\n{rows}\n  </custom>"
 
 
+def foot_visuals(front: float, dz: float) -> str:
+    """The foot's visual triangle (heel - ankle - front) and sole plate; ``dz``: the ground's
+    height in the frame they are written in."""
+    return f"""      <geom class="visual" type="capsule" size="0.02" material="foot"
+            fromto="{fmt(-HL, 0, SH + dz, 0, 0, ANKLE_Z + dz)}"/>
+      <geom class="visual" type="capsule" size="0.02" material="foot"
+            fromto="{fmt(0, 0, ANKLE_Z + dz, front, 0, SH + dz)}"/>
+      <geom class="visual" type="box" size="{fmt((front + HL) / 2, 0.05, SH / 2)}" material="foot"
+            pos="{fmt((front - HL) / 2, 0, SH / 2 + dz)}"/>"""
+
+
 def floor() -> str:
     return (
         '    <light pos="0 -2 4" dir="0 1 -1" directional="true"/>\n'
@@ -235,12 +246,7 @@ def biped(segmented: bool) -> str:
       <joint name="footy" type="hinge" axis="0 1 0" limited="false"/>
       {inertial((AL / 2, -ANKLE_Z / 2), foot_mass, FOOT[2] * ankle_to_ball)}
       <camera name="side" pos="0 -3.2 0.8" xyaxes="1 0 0 0 0 1" mode="trackcom"/>
-      <geom class="visual" type="capsule" size="0.02" material="foot"
-            fromto="{fmt(-HL, 0, SH - ANKLE_Z, 0, 0, 0)}"/>
-      <geom class="visual" type="capsule" size="0.02" material="foot"
-            fromto="{fmt(0, 0, 0, AL, 0, SH - ANKLE_Z)}"/>
-      <geom class="visual" type="box" size="{fmt((AL + HL) / 2, 0.05, SH / 2)}" material="foot"
-            pos="{fmt((AL - HL) / 2, 0, SH / 2 - ANKLE_Z)}"/>
+{foot_visuals(AL, -ANKLE_Z)}
       <geom name="heel" class="contact" pos="{fmt(-HL, 0, r - ANKLE_Z)}"/>
       <geom name="ball" class="contact" pos="{fmt(AL, 0, r - ANKLE_Z)}"/>
       <site name="heel" pos="{fmt(-HL, 0, -ANKLE_Z)}"/>
@@ -310,12 +316,7 @@ def footed_lip() -> str:
          the environment checks the LIP's constraints (COP within the foot, friction) itself. -->
     <body name="lip_foot">
       <camera name="side" pos="0 -3.2 0.7" xyaxes="1 0 0 0 0 1" mode="trackcom"/>
-      <geom class="visual" type="capsule" size="0.02" material="foot"
-            fromto="{fmt(-HL, 0, SH, 0, 0, ANKLE_Z)}"/>
-      <geom class="visual" type="capsule" size="0.02" material="foot"
-            fromto="{fmt(0, 0, ANKLE_Z, toe, 0, SH)}"/>
-      <geom class="visual" type="box" size="{fmt(FL / 2, 0.05, SH / 2)}" material="foot"
-            pos="{fmt((toe - HL) / 2, 0, SH / 2)}"/>
+{foot_visuals(toe, 0.0)}
       <geom class="visual" type="capsule" size="0.015" fromto="{fmt(0, 0, ANKLE_Z, 0, 0, LIP_HEIGHT)}"
             rgba="0.6 0.6 0.6 0.6"/>
       <geom name="heel" class="visual" type="sphere" size="{fmt(r)}" pos="{fmt(-HL, 0, r)}"/>

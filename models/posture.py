@@ -59,8 +59,9 @@ def stand(
     mujoco.mj_forward(model, data)
 
 
-def pitch_coefficients(model: mujoco.MjModel, body: str) -> np.ndarray:
-    """``c`` with ``pitch(body) = c @ qpos`` (rotation about +y), exact for a planar hinge chain."""
+def pitch_coefficients(model: mujoco.MjModel, body: int | str) -> np.ndarray:
+    """``c`` with ``pitch(body) = c @ qpos`` (rotation about +y), exact for a chain of hinges
+    about +-y (the body's id or name)."""
     c = np.zeros(model.nq)
     b = model.body(body).id
     while b > 0:

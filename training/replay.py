@@ -108,13 +108,13 @@ class Replayer:
         if not scale > 0:
             raise ValueError(f"velocity scale must be > 0, got {scale}")
         nv = self.problem.nv
-        w_ref, margins = self.plan(np.asarray(w, dtype=float), scale)
-        tracker = self.tracker
+        w = np.asarray(w, dtype=float)
+        w_ref, margins = self.plan(w, scale)
         times = knot_times(row["horizon"], row["n_intervals"], row["mesh_power"])
         t_ref, *ref = spline(times, w_ref, nv, SUBSTEPS)
         sim, m, d = self.sim, self.sim.model, self.sim.data
         sim.reset(seed=0)
-        d.qpos[:], d.qvel[:] = tracker.mujoco_state(w[:nv], scale * w[nv : 2 * nv])
+        d.qpos[:], d.qvel[:] = self.tracker.mujoco_state(w[:nv], scale * w[nv : 2 * nv])
         d.qpos[self._root_z] -= PRELOAD
         mujoco.mj_forward(m, d)
         dt = m.opt.timestep
@@ -122,11 +122,11 @@ class Replayer:
         frame_every = max(1, int(round(FRAME_S / dt)))
         rest = RestTracker(RestRule(), dt, sim._measure()["com"][1])
 
-        def fail(reason: str) -> Outcome:
+        def outcome(reason: str | None) -> Outcome:
             return Outcome(row["x"], row["direction"], scale, reason, margins)
 
         for k in range(steps):
-            d.ctrl[:] = tracker.control(d, reference(t_ref, ref, k * dt))
+            d.ctrl[:] = self.tracker.control(d, reference(t_ref, ref, k * dt))
             mujoco.mj_step(m, d)
             mujoco.mj_forward(m, d)
             state = sim._measure()
@@ -134,14 +134,14 @@ class Replayer:
             if frames is not None and k % frame_every == 0:
                 frames.append(sim.render())
             if termination is not None:
-                return fail(f"{termination} at t={(k + 1) * dt:.3f}")
+                return outcome(f"{termination} at t={(k + 1) * dt:.3f}")
             rest.update(state["com"], state["com_vel"])
         if not rest.at_rest:
-            return fail(
+            return outcome(
                 f"not in upright rest after {t_ref[-1] + HOLD_S:.1f} s: COM speed "
                 f"{rest.speed:.3f} m/s, COM height {rest.height / rest.z0:.2f} of its start"
             )
-        return Outcome(row["x"], row["direction"], scale, None, margins)
+        return outcome(None)
 
 
 def reference(t_ref: np.ndarray, ref: list[np.ndarray], t: float) -> tuple[np.ndarray, ...]:

@@ -53,10 +53,9 @@ class StanceTracker:
             lo, hi = flat_limits(problem.foot)
         # fz, fx, moment (px fz) and the actuated torques: affine in rdd
         lin = ca.vertcat(o["fy"], o["fx"], o["px"] * o["fy"], o["tau"][self.actuated])
-        jac = st.to_mujoco(r, rd, rdd)
-        qd_jac = ca.jacobian(jac[1], rd)  # dq/dr: MuJoCo velocities of the stance rates
+        dq_dr = ca.jacobian(st.qd, rd)  # MuJoCo velocities per unit stance rate
         fn = ca.Function(
-            "tracking", [r, rd, rdd], [lin, ca.jacobian(lin, rdd), ca.vertcat(lo, hi), qd_jac]
+            "tracking", [r, rd, rdd], [lin, ca.jacobian(lin, rdd), ca.vertcat(lo, hi), dq_dr]
         )
         self._fn = compiled(fn)
         self._mass = np.zeros((model.nv, model.nv))
@@ -64,7 +63,7 @@ class StanceTracker:
         self._qp = ca.conic(
             "tracking_qp",
             "qrqp",  # CasADi's own active-set QP solver: dense, small, silent
-            {"h": ca.Sparsity.dense(n + 2, n + 2), "a": ca.Sparsity.dense(6 + model.nu, n + 2)},
+            {"h": ca.Sparsity.dense(n + 2, n + 2), "a": ca.Sparsity.dense(5 + model.nu, n + 2)},
             {
                 "print_iter": False,
                 "print_header": False,
@@ -72,7 +71,7 @@ class StanceTracker:
                 "error_on_fail": False,
             },  # fmt: skip
         )
-        self._theta1 = problem.index("theta1") if problem.segmented else None
+        self._rocking = problem.segmented  # theta1 is r[0]
         self._joint_qpos = [int(model.jnt_qposadr[model.dof_jntid[d]]) for d in st.joint_dofs]
         self._foot_pitch = int(model.joint(ROOT[2]).dofadr[0])
         self._ankle = [model.joint(int(model.dof_jntid[d])).name for d in st.joint_dofs].index(
@@ -83,7 +82,7 @@ class StanceTracker:
         """The part of a planned foot angle theta1 (and its rate) inside the paper's flat band:
         heel-pad deformation, which MuJoCo's rigid foot shows as the ankle angle instead (the
         shank keeps its world angle); zero for the flat foot."""
-        if self._theta1 is None:
+        if not self._rocking:
             return 0.0, 0.0
         lo, hi = FOOT_FLAT
         return float(np.clip(r[0], lo, hi)), float(rd[0]) if lo < r[0] < hi else 0.0
@@ -95,7 +94,7 @@ class StanceTracker:
         r = data.qpos[self._joint_qpos].copy()
         rd = data.qvel[self._joint_qpos].copy()
         p, pd = data.qpos[self._foot_pitch], data.qvel[self._foot_pitch]
-        if self._theta1 is None:  # the flat foot's soft-contact wobble is folded into the
+        if not self._rocking:  # the flat foot's soft-contact wobble is folded into the
             r[self._ankle] -= p  # ankle (the shank's world angle is what the rigid model's
             rd[self._ankle] -= pd  # ankle angle means)
             return r, rd
@@ -109,7 +108,7 @@ class StanceTracker:
     def mujoco_state(self, r: np.ndarray, rd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """MuJoCo ``(qpos, qvel)`` of a planned stance state (the inverse of :meth:`state`)."""
         r, rd = np.array(r, dtype=float), np.array(rd, dtype=float)
-        if self._theta1 is not None:
+        if self._rocking:
             f, fd = self.fold(r, rd)
             a = self._ankle + 1
             r[0], r[a], rd[0], rd[a] = r[0] - f, r[a] + f, rd[0] - fd, rd[a] + fd
@@ -122,11 +121,11 @@ class StanceTracker:
         r_ref, rd_ref, rdd_ref = ref
         w = BANDWIDTH
         want = rdd_ref + w**2 * (r_ref - r) + 2 * w * (rd_ref - rd)
-        lin, jac, limits, qd_jac = (np.array(v) for v in self._fn(r, rd, rdd_ref))
+        lin, jac, limits, dq_dr = (np.array(v) for v in self._fn(r, rd, rdd_ref))
         lin = lin.ravel() - jac @ rdd_ref  # the affine pieces at rdd = 0
         lo, hi = limits.ravel()
         mujoco.mj_fullM(self.model, data, self._mass)
-        metric = qd_jac.T @ self._mass @ qd_jac  # stance-space mass matrix
+        metric = dq_dr.T @ self._mass @ dq_dr  # stance-space mass matrix
         n = self.n
         h = np.zeros((n + 2, n + 2))
         h[:n, :n] = 2 * metric
@@ -137,23 +136,17 @@ class StanceTracker:
         jz, jx, jm, jt = jac[0], jac[1], jac[2], jac[3:]
         mu = FRICTION_USE * self.problem.foot.mu
         lo_c, hi_c = lo + COP_MARGIN, hi - COP_MARGIN
-        rows = [
-            (jz, 0.0, FZ_MIN * self.mg - fz, np.inf),  # normal force floor
-            (mu * jz - jx, 0.0, fx - mu * fz, np.inf),  # friction, both ways
-            (mu * jz + jx, 0.0, -fx - mu * fz, np.inf),
-            (jm - lo_c * jz, (1.0, 0.0), lo_c * fz - mom, np.inf),  # COP >= lo, slack 1
-            (hi_c * jz - jm, (0.0, 1.0), mom - hi_c * fz, np.inf),  # COP <= hi, slack 2
-        ]
-        a = np.zeros((6 + self.model.nu, n + 2))
-        lba, uba = np.zeros(6 + self.model.nu), np.zeros(6 + self.model.nu)
-        for i, (coef, slack, lb, ub) in enumerate(rows):
-            a[i, :n] = coef
-            a[i, n:] = slack
-            lba[i], uba[i] = lb, ub
-        a[5, n:] = 0.0  # spare row: keeps the sparsity fixed (slacks have simple bounds)
-        lba[5], uba[5] = -np.inf, np.inf
-        a[6:, :n] = jt
-        lba[6:], uba[6:] = self.tau_lo - tau, self.tau_hi - tau
+        # rows: normal-force floor, friction both ways, COP >= lo (slack 1), COP <= hi (slack 2),
+        # then the torque ranges; every contact row is ``a x >= lba``
+        a = np.zeros((5 + self.model.nu, n + 2))
+        a[:5, :n] = [jz, mu * jz - jx, mu * jz + jx, jm - lo_c * jz, hi_c * jz - jm]
+        a[3, n], a[4, n + 1] = 1.0, 1.0
+        a[5:, :n] = jt
+        lba = np.concatenate([
+            [FZ_MIN * self.mg - fz, fx - mu * fz, -fx - mu * fz, lo_c * fz - mom, mom - hi_c * fz],
+            self.tau_lo - tau,
+        ])  # fmt: skip
+        uba = np.concatenate([np.full(5, np.inf), self.tau_hi - tau])
         lbx = np.concatenate([np.full(n, -np.inf), np.zeros(2)])
         sol = self._qp(h=h, g=g, a=a, lba=lba, uba=uba, lbx=lbx, ubx=np.full(n + 2, np.inf))
         rdd = np.array(sol["x"]).ravel()[:n]

@@ -18,8 +18,10 @@ def setup(request):
     return problem, model, StanceTracker(problem, model)
 
 
-def sample(problem, rng):
-    """A crouched stance state near home, and a mild acceleration (COP near the ankle)."""
+def sample(problem, model, tracker, seed):
+    """A crouched stance state near home, a mild acceleration (COP near the ankle), and MuJoCo
+    data in that state."""
+    rng = np.random.default_rng(seed)
     r = np.zeros(problem.nv)
     r[problem.index("knee")], r[problem.index("ankle")] = 0.2, -0.1
     rd = 0.05 * rng.standard_normal(problem.nv)
@@ -27,31 +29,29 @@ def sample(problem, rng):
     if problem.segmented:  # foot and toe flat and at rest
         for name in ("theta1", "toe"):
             r[problem.index(name)] = rd[problem.index(name)] = rdd[problem.index(name)] = 0.0
-    return r, rd, rdd
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = tracker.mujoco_state(r, rd)
+    mujoco.mj_forward(model, data)
+    return r, rd, rdd, data
 
 
 def test_on_the_reference_the_controls_are_the_labelers_torques(setup):
     problem, model, tracker = setup
-    r, rd, rdd = sample(problem, np.random.default_rng(0))
-    data = mujoco.MjData(model)
-    data.qpos[:], data.qvel[:] = tracker.mujoco_state(r, rd)
-    mujoco.mj_forward(model, data)
+    r, rd, rdd, data = sample(problem, model, tracker, seed=0)
     got_r, got_rd = tracker.state(data, (r, rd, rdd))
     np.testing.assert_allclose(got_r, r, atol=1e-12)
     np.testing.assert_allclose(got_rd, rd, atol=1e-12)
-    assert abs(float(problem.quantities(r=r, rd=rd, rdd=rdd)["px"])) < 0.05  # inside
+    o = problem.quantities(r=r, rd=rd, rdd=rdd)
+    assert abs(float(o["px"])) < 0.05  # inside
     ctrl = tracker.control(data, (r, rd, rdd))
-    tau = np.array(problem.quantities(r=r, rd=rd, rdd=rdd)["tau"]).ravel()[tracker.actuated]
+    tau = np.array(o["tau"]).ravel()[tracker.actuated]
     np.testing.assert_allclose(ctrl, tau / tracker.gear, atol=1e-6)
     np.testing.assert_allclose(tracker.rdd, rdd, atol=1e-8)
 
 
 def test_a_far_reference_gets_the_nearest_acceleration_with_the_cop_inside(setup):
     problem, model, tracker = setup
-    r, rd, rdd = sample(problem, np.random.default_rng(1))
-    data = mujoco.MjData(model)
-    data.qpos[:], data.qvel[:] = tracker.mujoco_state(r, rd)
-    mujoco.mj_forward(model, data)
+    r, rd, rdd, data = sample(problem, model, tracker, seed=1)
     far = r.copy()
     far[problem.index("ankle")] += 0.5  # a 0.5 rad ankle error asks for a huge ankle torque
     tracker.control(data, (far, rd, rdd))
