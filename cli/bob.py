@@ -17,6 +17,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=1, help="solver processes")
     p.add_argument("--intervals", type=int, default=None, help="mesh intervals (default per model)")
     p.add_argument("--max-points", type=int, default=None, help="cap points per outward chain")
+    p.add_argument(
+        "--extend",
+        action="store_true",
+        help="extend each whole-body optimum by velocity continuation (tighter, 2-5x slower)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -33,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
         y=args.y,
         n_intervals=args.intervals,
         max_points=args.max_points,
+        extend=args.extend,
     )
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")

@@ -48,7 +48,9 @@ _DOC = """
     ## Starting state
     The home posture (upright, foot flat, all joint angles 0) plus uniform noise of
     ``reset_noise_scale`` on the joint angles (the foot, the tree's root, kept flat at its home
-    place) and on the joint velocities of the upper body.
+    place) and on the joint velocities of the upper body. With ``lean_range = (lo, hi)`` the lean
+    coordinate ({lean}: a rigid lean about the ankle, the evaluation's canonical lean) also gets a
+    uniform draw from ``[lo, hi]``, unless the reset option ``joints`` sets it.
 
     ## Episode end
     *terminated* on a fall (a floor contact of any geom but the sole points, or the COM below
@@ -78,7 +80,8 @@ _DOC = """
     drawn from ``self.np_random``.
 
     ## Arguments
-    ``xml_file``, ``frame_skip`` (5: 100 Hz control), ``reset_noise_scale``, ``healthy_reward``,
+    ``xml_file``, ``frame_skip`` (5: 100 Hz control), ``reset_noise_scale``, ``lean_range``,
+    ``healthy_reward``,
     ``com_position_weight``, ``com_velocity_weight``, ``posture_weight``, ``ctrl_cost_weight``,
     ``fall_height``, ``max_slip``, ``random_pushes``, ``push_body``, ``push_magnitude_range``,
     ``push_duration_range``, ``push_interval_range``, ``render_mode``, ``width``, ``height``,
@@ -90,6 +93,7 @@ class StandingEnv(MujocoEnv, EzPickle):
     """Base of the standing push-recovery envs; subclasses set the model and its rules."""
 
     MODEL = ""
+    LEAN_JOINT = "ankle"  # the coordinate of the canonical lean (``lean_range``)
     ALLOWED_MODES: tuple[int, ...] = (1,)
     DEFAULT_FALL_HEIGHT = 0.7
     DEFAULT_PUSH_BODY = "trunk"
@@ -118,6 +122,7 @@ class StandingEnv(MujocoEnv, EzPickle):
         height: int = 480,
         camera_name: str | None = None,
         default_camera_config: dict | None = None,
+        lean_range: tuple[float, float] | None = None,
         **kwargs,
     ):
         fall_height = self.DEFAULT_FALL_HEIGHT if fall_height is None else fall_height
@@ -127,7 +132,7 @@ class StandingEnv(MujocoEnv, EzPickle):
             com_velocity_weight, posture_weight, ctrl_cost_weight, fall_height, max_slip,
             random_pushes, push_body, push_magnitude_range, push_duration_range,
             push_interval_range, render_mode, width, height, camera_name, default_camera_config,
-            **kwargs,
+            lean_range, **kwargs,
         )  # fmt: skip
         for name, rng in (
             ("push_magnitude_range", push_magnitude_range),
@@ -140,6 +145,15 @@ class StandingEnv(MujocoEnv, EzPickle):
             raise ValueError("push durations and intervals must be positive")
         if frame_skip < 1:
             raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
+        if lean_range is not None and not (
+            len(lean_range) == 2
+            and np.all(np.isfinite(lean_range))
+            and lean_range[0] <= lean_range[1]
+        ):
+            raise ValueError(
+                f"lean_range must be finite (low, high) with low <= high, got {lean_range}"
+            )
+        self._lean_range = None if lean_range is None else tuple(map(float, lean_range))
         self._reset_noise_scale = reset_noise_scale
         self._weights = (com_position_weight, com_velocity_weight, posture_weight, ctrl_cost_weight)
         self._healthy_reward = healthy_reward
@@ -222,6 +236,10 @@ class StandingEnv(MujocoEnv, EzPickle):
             self.model.joint(self.model.actuator_trnid[i, 0]).name: v
             for i, v in enumerate(self.np_random.uniform(-noise, noise, self.model.nu))
         }
+        if self._lean_range is not None and self.LEAN_JOINT not in self._reset_joints:
+            joints[self.LEAN_JOINT] = joints.get(self.LEAN_JOINT, 0.0) + float(
+                self.np_random.uniform(*self._lean_range)
+            )
         joints = self._clip_to_range({**joints, **self._reset_joints})
         self._pose(self.data, joints)
         self.data.qvel[self._joint_dofs()] += self.np_random.uniform(
@@ -446,7 +464,8 @@ def _doc(cls: type[StandingEnv]) -> str:
     joints = [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)]
     qpos = [model.joint(j).name for j in range(model.njnt)]
     return _DOC.format(
-        nu=model.nu, joints=", ".join(joints), nobs=model.nq + model.nv + 4 + 2 * len(sole),
+        lean=cls.LEAN_JOINT, nu=model.nu, joints=", ".join(joints),
+        nobs=model.nq + model.nv + 4 + 2 * len(sole),
         nq=model.nq, nv=model.nv, qpos=", ".join(qpos), ncontact=2 * len(sole),
         sole=", ".join(sole),
     )  # fmt: skip
@@ -481,6 +500,7 @@ class LIPStandEnv(StandingEnv):
     """
 
     MODEL = "lip"
+    LEAN_JOINT = "lip_x"
     ALLOWED_MODES = (1,)
     DEFAULT_FALL_HEIGHT = 0.9
     DEFAULT_PUSH_BODY = "com"

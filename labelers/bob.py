@@ -6,7 +6,9 @@ initial COM x-velocity is maximised and minimised (two NLPs, see
 position, then two legs (forward, backward) walking outward from it, every point warm-started
 from its last converged neighbour (retried once on failure) and each leg stopping after
 ``stop_after`` consecutive points without a valid value: the x-extent of the BoB is where no
-velocity is feasible. Jobs run in separate processes (CasADi's IPOPT must not be run in threads).
+velocity is feasible. With ``extend``, each whole-body optimum is then pushed further by
+velocity continuation (:func:`extend`). Jobs run in separate processes (CasADi's IPOPT must not
+be run in threads).
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ class BobConfig:
     x_range: tuple[float, float] | None = None  # search range for x~; default per model
     stop_after: int = 2
     max_points: int | None = None  # cap per chain (small test BoBs)
+    extend: bool = False  # velocity continuation of the whole-body optima (:func:`extend`)
 
     def __post_init__(self) -> None:
         if not self.spacing > 0:
@@ -59,6 +62,10 @@ _WHOLE_BODY = {
     "block_derivatives": True,
 }
 TRANSCRIPTION = {"lip": {"n_intervals": 300}, "flat": _WHOLE_BODY, "segmented": _WHOLE_BODY}
+#: velocity continuation (:func:`extend`, ``BobConfig.extend``) per model: (scale step,
+#: bisections); None: never (the LIP's optimum is its analytic bound)
+EXTENSION = {"lip": None, "flat": (0.05, 4), "segmented": (0.05, 4)}
+MAX_SCALE = 1.5  # the continuation stops here
 DEFAULT_INTERVALS = {k: v["n_intervals"] for k, v in TRANSCRIPTION.items()}
 DEFAULT_RANGE = {"lip": (-1.3, 1.3), "flat": (-0.6, 0.6), "segmented": (-0.6, 0.6)}
 
@@ -88,13 +95,14 @@ def chains(cfg: BobConfig, home_x: float) -> list[tuple[str, list[list[float]]]]
     return [(d, [leg for leg in (fwd, bwd) if leg]) for d in ("max", "min")]
 
 
-def _row(cfg: BobConfig, x: float, direction: str, res, tr: Transcription) -> dict:  # noqa: ANN001
+def _row(cfg: BobConfig, x: float, direction: str, res, tr: Transcription, scale) -> dict:  # noqa: ANN001
     return {
         "model": cfg.model,
         "x": float(x),
         "y": float(cfg.y),
         "direction": direction,
         "value": res.value,
+        "scale": scale,
         "status": res.status,
         "solve_s": float(res.solve_s),
         "iterations": int(res.iterations),
@@ -119,6 +127,7 @@ def run_chain(
     problem = make_problem(cfg.model)
     n = cfg.n_intervals or DEFAULT_INTERVALS[cfg.model]
     tr = Transcription(problem, **{**TRANSCRIPTION[cfg.model], "n_intervals": n})
+    extension = EXTENSION[cfg.model] if _extends(cfg) else None
     rows: list[dict] = []
     origin: tuple = (None, None)  # (w, multipliers) of the first point, when it converged
     for i, xs in enumerate(legs):
@@ -131,10 +140,14 @@ def run_chain(
                 res = None
             else:
                 res = _solve_point(tr, x, cfg.y, direction, w_prev, lam_prev)
-                row, w = _row(cfg, x, direction, res, tr), res.w
+                best, scale = res, None
+                if extension is not None and res.status == "ok":
+                    best, scale = extend(tr, res, *extension)
+                row = _row(cfg, x, direction, best, tr, scale)
                 if out is not None:
                     traj = {f: row[f] for f in ("model", "x", "y", "direction")}
-                    ds.write_part(Path(out), row, {**traj, "nv": problem.nv, "w": w.tolist()})
+                    ds.write_part(Path(out), row, {**traj, "nv": problem.nv, "w": best.w.tolist()})
+                w = res.w  # the neighbour's warm start is IPOPT's own optimum
             rows.append(row)
             if row["status"] == "ok" and w is not None:
                 w_prev = np.asarray(w)
@@ -166,6 +179,51 @@ def _solve_point(tr: Transcription, x: float, y: float, direction: str, w_prev, 
     return retry
 
 
+def _extends(cfg: BobConfig) -> bool:
+    return cfg.extend and EXTENSION[cfg.model] is not None
+
+
+def extend(tr: Transcription, res, step: float, bisections: int):  # noqa: ANN001, ANN201
+    """Velocity continuation of a solved point: ``(result, scale)``.
+
+    IPOPT's optimum is local, and the acceleration regularisation in its objective trades initial
+    velocity for smoothness, so the optimum's initial state still has room: its generalised
+    velocities are scaled by ``s = 1 + step, 1 + 2 step, ...`` (the COM position, posture, lean
+    and flat-foot conditions stay; the COM velocity scales with them) and a recovery from exactly
+    that state is solved (:meth:`~bobgym.labelers.transcription.Transcription.solve_from`,
+    re-checked like every value), until one fails or ``s`` reaches :data:`MAX_SCALE`; the last
+    gap is then bisected ``bisections`` times. The result is the recovery from the largest scale
+    found (``scale`` 1.0: the optimum itself); its time and iterations include every attempt.
+    """
+    nv = tr.problem.nv
+    q0, qd0 = res.w[:nv], res.w[nv : 2 * nv]
+    best, lo, hi = res, 1.0, None
+    spent_s, spent_it = 0.0, 0
+
+    def attempt(s: float):  # noqa: ANN202
+        nonlocal spent_s, spent_it
+        trial = tr.solve_from(q0, s * qd0, best.w)
+        spent_s, spent_it = spent_s + trial.solve_s, spent_it + trial.iterations
+        return trial if trial.status == "ok" else None
+
+    while hi is None and lo + step <= MAX_SCALE + 1e-9:
+        trial = attempt(lo + step)
+        if trial is None:
+            hi = lo + step
+        else:
+            best, lo = trial, lo + step
+    for _ in range(bisections if hi is not None else 0):
+        mid = 0.5 * (lo + hi)
+        trial = attempt(mid)
+        if trial is None:
+            hi = mid
+        else:
+            best, lo = trial, mid
+    best.solve_s = res.solve_s + spent_s
+    best.iterations = res.iterations + spent_it
+    return best, lo
+
+
 def run_bob(
     cfg: BobConfig,
     out: Path | None = None,
@@ -186,7 +244,11 @@ def run_bob(
     n = cfg.n_intervals or DEFAULT_INTERVALS[cfg.model]
     power = TRANSCRIPTION[cfg.model].get("mesh_power", 1.0)
     done = {
-        k: v for k, v in done.items() if v[0]["n_intervals"] == n and v[0]["mesh_power"] == power
+        k: v
+        for k, v in done.items()
+        if v[0]["n_intervals"] == n
+        and v[0]["mesh_power"] == power
+        and (v[0]["status"] != "ok" or (v[0]["scale"] is not None) == _extends(cfg))
     }
     # the grid runs through the home COM x (paper: x0 = 0.001 m for the whole body, 0 for the LIP)
     jobs = chains(cfg, round(make_problem(cfg.model).home_x(), 6))
@@ -253,6 +315,7 @@ def summarize(cfg: BobConfig, rows: list[dict], wall_s: float) -> dict:
         "model": cfg.model,
         "model_hash": model_hash(cfg.model),
         "spacing": cfg.spacing,
+        "extend": _extends(cfg),
         "y": cfg.y,
         "points": [by_x[k] for k in sorted(by_x)],
         "wall_s": wall_s,

@@ -24,6 +24,7 @@ ROW_SCHEMA = pa.schema(
         ("y", pa.float64()),
         ("direction", pa.string()),
         ("value", pa.float64()),  # null unless status == "ok"
+        ("scale", pa.float64()),  # velocity scale of the continuation (null: not extended)
         ("status", pa.string()),
         ("solve_s", pa.float64()),
         ("iterations", pa.int64()),
@@ -156,7 +157,10 @@ def load_dataset(path: Path, model: str, expected_hash: str) -> pa.Table:
         raise ValueError(f"{path}: not a readable Parquet dataset ({exc})") from None
     missing = [f.name for f in ROW_SCHEMA if f.name not in table.schema.names]
     if missing:
-        raise ValueError(f"{path}: not a BoB dataset (missing columns {missing})")
+        raise ValueError(
+            f"{path}: not a BoB dataset of this bobgym version (missing columns {missing}); "
+            "recompute it"
+        )
     for f in ROW_SCHEMA:
         if table.schema.field(f.name).type != f.type:
             got = table.schema.field(f.name).type

@@ -26,17 +26,25 @@ _CHECKPOINT = re.compile(r"^rl_model_(\d+)_steps\.zip$")
 
 
 class PolicyAgent:
-    """A trained SB3 model acting deterministically on observations normalised as in training."""
+    """A trained SB3 model acting deterministically on observations normalised as in training;
+    with ``residual`` (a :class:`~bobgym.training.residual.BaselineResidual` around the env) its
+    action corrects the baseline controller's, as in training."""
 
-    def __init__(self, model, normalization=None):
+    def __init__(self, model, normalization=None, residual=None):
         self.model = model
         self.normalization = normalization
+        self.residual = residual
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
+        raw = obs
         if self.normalization is not None:
             obs = self.normalization.normalize_obs(obs)
         action, _ = self.model.predict(obs, deterministic=True)
-        return action
+        if self.residual is None:
+            return action
+        from bobgym.training.residual import compose
+
+        return compose(self.residual.controller(raw), action, self.residual.scale)
 
 
 @dataclass(frozen=True)
@@ -144,7 +152,18 @@ def load_policy(spec: str, env_id: str, env) -> PolicyAgent:
                 stats = pickle.load(f)  # a VecNormalize without its venv: only obs_rms is used
         except Exception as exc:
             raise ValueError(f"{normalization}: cannot load ({type(exc).__name__})") from None
-    return PolicyAgent(model, stats)
+    return PolicyAgent(model, stats, _residual(run, env, model_zip))
+
+
+def _residual(run: dict | None, env, where: Path):
+    """The residual wrapper that the run trained in (None: a plain policy)."""
+    from bobgym.training.residual import parse_wrapper, wrap
+
+    try:
+        wrapper = parse_wrapper(((run or {}).get("hyperparams") or {}).get("env_wrapper"))
+    except ValueError as exc:
+        raise ValueError(f"{where}: run.json: {exc}") from None
+    return None if wrapper is None else wrap(env, wrapper)
 
 
 def load_agent(spec: str, env_id: str, env):

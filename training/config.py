@@ -2,10 +2,12 @@
 
 Each file maps an env id to its settings. The special keys are ``n_envs``, ``n_timesteps``,
 ``policy``, ``normalize`` (``true``/``false`` or ``VecNormalize`` keyword arguments),
-``env_kwargs`` and ``policy_kwargs``; every other key is a keyword argument of the algorithm. Two
-rl-zoo3 conventions are kept: ``"lin_<value>"`` is a schedule decaying linearly to 0, and
-``policy_kwargs.activation_fn`` names a ``torch.nn`` activation. Unlike rl-zoo3, nothing is
-evaluated as Python: ``policy_kwargs`` is a YAML mapping.
+``env_kwargs``, ``policy_kwargs`` and ``env_wrapper`` (one of
+:data:`bobgym.training.residual.WRAPPERS` by name, with its keyword arguments); every other key
+is a keyword argument of the algorithm. Two rl-zoo3 conventions are kept: ``"lin_<value>"`` is a
+schedule decaying linearly to 0, and ``policy_kwargs.activation_fn`` names a ``torch.nn``
+activation. Unlike rl-zoo3, nothing is evaluated as Python: ``policy_kwargs`` is a YAML mapping
+and ``env_wrapper`` must be one of the known names.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ import yaml
 ALGOS = ("ppo", "sac")
 SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
-_SPECIAL = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "policy_kwargs")
+_SPECIAL = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "policy_kwargs",
+            "env_wrapper")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,7 @@ class Hyperparams:
     env_kwargs: dict = field(default_factory=dict)
     policy_kwargs: dict = field(default_factory=dict)
     algo_kwargs: dict = field(default_factory=dict)
+    env_wrapper: tuple[str, dict] | None = None  # (name, kwargs), see bobgym.training.residual
     raw: dict = field(default_factory=dict)  # the YAML entry as written (saved in the run dir)
 
 
@@ -102,6 +106,7 @@ def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> Hyperp
         env_kwargs=_mapping(entry.get("env_kwargs"), "env_kwargs", path),
         policy_kwargs=_policy_kwargs(_mapping(entry.get("policy_kwargs"), "policy_kwargs", path)),
         algo_kwargs=algo_kwargs,
+        env_wrapper=_wrapper(entry.get("env_wrapper"), path),
         raw=dict(entry),
     )
 
@@ -122,6 +127,15 @@ def _mapping(value, name: str, path: Path) -> dict:
     if not isinstance(value, dict):
         raise ValueError(f"{path}: {name} must be a mapping, got {value!r}")
     return dict(value)
+
+
+def _wrapper(value, path: Path) -> tuple[str, dict] | None:
+    from bobgym.training.residual import parse_wrapper
+
+    try:
+        return parse_wrapper(value)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 def _normalize(value, path: Path) -> dict | None:

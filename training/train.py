@@ -34,13 +34,15 @@ CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 EVAL_SEED_OFFSET = 10_000  # the evaluation env's seed is the run's seed plus this
 
 
-def make_env(env_id: str, env_kwargs: dict):
-    """One env of ``env_id`` (registers bobgym's ids first, so it works in worker processes)."""
+def make_env(env_id: str, env_kwargs: dict, wrapper: tuple[str, dict] | None = None):
+    """One env of ``env_id`` (registers bobgym's ids first, so it works in worker processes),
+    in the hyperparameters' ``env_wrapper`` if one is given."""
     import gymnasium as gym
 
     import bobgym  # noqa: F401
+    from bobgym.training.residual import wrap
 
-    return gym.make(env_id, **env_kwargs)
+    return wrap(gym.make(env_id, **env_kwargs), wrapper)
 
 
 def check_env_id(env_id: str) -> None:
@@ -159,7 +161,7 @@ def _vec_env(env_id: str, hp: Hyperparams, n_envs: int, seed: int):
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     return make_vec_env(
-        partial(make_env, env_id, hp.env_kwargs),
+        partial(make_env, env_id, hp.env_kwargs, hp.env_wrapper),
         n_envs=n_envs,
         seed=seed,
         vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,

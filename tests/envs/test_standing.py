@@ -200,3 +200,21 @@ def test_lip_starts_off_centre_when_asked() -> None:
     _, info = env.reset(seed=0, options={"joints": {"lip_x": 0.05}})
     assert info["com"][0] == pytest.approx(0.05)
     env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_lean_range_draws_the_canonical_lean_from_the_seed(env_id):
+    """``lean_range`` spreads the initial COM over the range (seeded), the ``joints`` option wins,
+    and without it the reset draws are those of the default env."""
+    lean = gym.make(env_id, lean_range=(-0.1, 0.1), reset_noise_scale=0.0, random_pushes=False)
+    com = [lean.reset(seed=s)[1]["com"][0] for s in range(8)]
+    again = [lean.reset(seed=s)[1]["com"][0] for s in range(8)]
+    assert com == again and np.ptp(com) > 0.05 and max(np.abs(com)) < 0.11
+    joint = lean.unwrapped.LEAN_JOINT
+    fixed = lean.reset(seed=1, options={"joints": {joint: 0.0}})[1]["com"][0]
+    home = gym.make(env_id, reset_noise_scale=0.0).reset(seed=1)[1]["com"][0]
+    assert fixed == pytest.approx(home, abs=1e-12)
+    np.testing.assert_array_equal(gym.make(env_id).reset(seed=2)[0],
+                                  gym.make(env_id, lean_range=None).reset(seed=2)[0])  # fmt: skip
+    with pytest.raises(ValueError, match="lean_range"):
+        gym.make(env_id, lean_range=(0.1, -0.1))

@@ -7,9 +7,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from bobgym.labelers import dataset as ds
 from bobgym.labelers.bob import BobConfig, make_problem, run_bob
 from bobgym.labelers.lip import lip_boundary, lip_params_from_model
-from bobgym.models import load_model
+from bobgym.models import load_model, model_hash
 from bobgym.models.posture import stand
 
 
@@ -68,3 +69,24 @@ def test_small_whole_body_bob_is_valid_and_ordered(home_points: dict) -> None:
         home, ahead = home_points[name][0.001], home_points[name][0.041]
         assert ahead["status_min"] == "ok" and ahead["status_max"] == "ok", ahead
         assert ahead["v_min"] < home["v_min"] and ahead["v_max"] < home["v_max"]
+
+
+def test_velocity_continuation_extends_the_optima_and_resume_keeps_them_apart(tmp_path) -> None:
+    """``extend``: from the optimum's own initial state at a higher velocity scale the labeler
+    still finds a re-checked recovery (IPOPT's optimum is local and regularised), so the value is
+    that scale times the optimum's; a plain dataset's rows are not reused by an extended run."""
+    out = tmp_path / "flat.parquet"
+    cfg = dict(model="flat", spacing=0.04, x_range=(0.0, 0.01))  # the home point only
+    plain = run_bob(BobConfig(**cfg), out=out)
+    extended = run_bob(BobConfig(**cfg, extend=True), out=out)
+    assert not plain["extend"] and extended["extend"] and extended["solves"] == 2
+    rows = {r["direction"]: r for r in ds.load_dataset(out, "flat", model_hash("flat")).to_pylist()}
+    for p0, p1 in zip(plain["points"], extended["points"]):
+        for d, sign in (("max", 1), ("min", -1)):
+            row = rows[d]
+            assert row["status"] == "ok" and row["violation"] <= 1.0
+            assert row["scale"] > 1.0
+            assert p1[f"v_{d}"] == pytest.approx(row["scale"] * p0[f"v_{d}"], rel=1e-9)
+            assert sign * p1[f"v_{d}"] > sign * p0[f"v_{d}"]
+    again = run_bob(BobConfig(**cfg, extend=True), out=out)  # now reused as they are
+    assert again["points"] == extended["points"]

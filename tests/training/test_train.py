@@ -74,6 +74,7 @@ def test_hyperparams_of_the_shipped_files():
         ("LIPStand-v0: {}", "FlatFootStand-v0", "ppo", "no ppo hyperparameters"),
         ("LIPStand-v0: {}", "LIPStand-v0", "dqn", "unknown algo"),
         ("LIPStand-v0: {}", "NoSuchEnv-v0", "ppo", "unknown env id"),
+        ("LIPStand-v0: {env_wrapper: os.system}", "LIPStand-v0", "ppo", "unknown env_wrapper"),
     ],
 )
 def test_bad_input_is_one_line_exit_2(tmp_path, capsys, text, env, algo, message):
