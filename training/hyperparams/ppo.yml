@@ -5,7 +5,7 @@
 # Unlike rl-zoo3, nothing here is evaluated as Python.
 SegmentedFootStand-v0: &standing
   n_envs: 2
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 2e6  # the shipped agent's budget (1e6 covered more, resisted less)
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
   n_steps: 1024
@@ -23,7 +23,9 @@ SegmentedFootStand-v0: &standing
     activation_fn: tanh
     net_arch: {pi: [128, 128], vf: [128, 128]}
 
-FlatFootStand-v0: *standing
+FlatFootStand-v0:
+  <<: *standing
+  n_timesteps: !!float 1e6
 
 LIPStand-v0:
   <<: *standing
