@@ -20,7 +20,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--extend",
         action="store_true",
-        help="extend each whole-body optimum by velocity continuation (tighter, 2-5x slower)",
+        help="extend each whole-body optimum by velocity continuation (tighter, 4-8x slower)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)

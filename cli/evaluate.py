@@ -34,11 +34,14 @@ def run(args: argparse.Namespace) -> int:
     from bobgym.training.evaluate import benchmark, evaluate, load_region, trial_rows
     from bobgym.training.train import make_env
 
-    _, joint, bracket = benchmark(args.env)
+    _, bracket = benchmark(args.env)
     region = load_region(args.env, args.bob)
     env_factory = partial(make_env, args.env, {"random_pushes": False, "reset_noise_scale": 0.0})
     agent = AgentSpec(args.agent, args.env)
-    agent(env_factory())  # load once here: a bad agent fails before any worker starts
+    env = env_factory()
+    agent(env)  # load once here: a bad agent fails before any worker starts
+    joint = env.unwrapped.LEAN_JOINT
+    env.close()
     result = evaluate(args.env, args.agent, region, env_factory, agent, (joint, bracket),
                       workers=args.workers)  # fmt: skip
     if args.plot is not None:

@@ -81,11 +81,10 @@ _DOC = """
 
     ## Arguments
     ``xml_file``, ``frame_skip`` (5: 100 Hz control), ``reset_noise_scale``, ``lean_range``,
-    ``healthy_reward``,
-    ``com_position_weight``, ``com_velocity_weight``, ``posture_weight``, ``ctrl_cost_weight``,
-    ``fall_height``, ``max_slip``, ``random_pushes``, ``push_body``, ``push_magnitude_range``,
-    ``push_duration_range``, ``push_interval_range``, ``render_mode``, ``width``, ``height``,
-    ``camera_name``, ``default_camera_config``.
+    ``healthy_reward``, ``com_position_weight``, ``com_velocity_weight``, ``posture_weight``,
+    ``ctrl_cost_weight``, ``fall_height``, ``max_slip``, ``random_pushes``, ``push_body``,
+    ``push_magnitude_range``, ``push_duration_range``, ``push_interval_range``, ``render_mode``,
+    ``width``, ``height``, ``camera_name``, ``default_camera_config``.
 """
 
 

@@ -40,11 +40,7 @@ class PolicyAgent:
         if self.normalization is not None:
             obs = self.normalization.normalize_obs(obs)
         action, _ = self.model.predict(obs, deterministic=True)
-        if self.residual is None:
-            return action
-        from bobgym.training.residual import compose
-
-        return compose(self.residual.controller(raw), action, self.residual.scale)
+        return action if self.residual is None else self.residual.correct(raw, action)
 
 
 @dataclass(frozen=True)

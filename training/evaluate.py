@@ -39,11 +39,11 @@ import numpy as np
 
 from bobgym.envs.rest import RestRule, RestTracker
 
-#: env id -> (BoB model, lean coordinate, its search bracket in the coordinate's unit)
-BENCHMARKS: dict[str, tuple[str, str, tuple[float, float]]] = {
-    "SegmentedFootStand-v0": ("segmented", "ankle", (-0.3, 0.3)),
-    "FlatFootStand-v0": ("flat", "ankle", (-0.3, 0.3)),
-    "LIPStand-v0": ("lip", "lip_x", (-0.5, 0.5)),
+#: env id -> (BoB model, search bracket of the env's lean coordinate ``LEAN_JOINT``, its unit)
+BENCHMARKS: dict[str, tuple[str, tuple[float, float]]] = {
+    "SegmentedFootStand-v0": ("segmented", (-0.3, 0.3)),
+    "FlatFootStand-v0": ("flat", (-0.3, 0.3)),
+    "LIPStand-v0": ("lip", (-0.5, 0.5)),
 }
 SCORE_KEYS = ("env", "agent", "coverage", "excess", "n_inside", "n_outside", "n_unlabeled",
               "max_impulse_forward_Ns", "max_impulse_backward_Ns")  # fmt: skip
@@ -337,8 +337,8 @@ def trial_rows(region: Region, outcomes: list[Outcome]) -> list[dict]:
     return rows
 
 
-def benchmark(env_id: str) -> tuple[str, str, tuple[float, float]]:
-    """``(BoB model, lean coordinate, bracket)`` of ``env_id``, or a ValueError."""
+def benchmark(env_id: str) -> tuple[str, tuple[float, float]]:
+    """``(BoB model, lean bracket)`` of ``env_id``, or a ValueError."""
     if env_id not in BENCHMARKS:
         raise ValueError(
             f"{env_id!r} has no Boundary of Balance to score against; evaluate one of "

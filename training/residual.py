@@ -46,7 +46,11 @@ class BaselineResidual(gym.ActionWrapper):
     def action(self, action):
         if self._obs is None:
             raise RuntimeError("BaselineResidual: call reset() before step()")
-        return compose(self.controller(self._obs), action, self.scale)
+        return self.correct(self._obs, action)
+
+    def correct(self, obs: np.ndarray, action) -> np.ndarray:
+        """The env action for the raw observation ``obs`` and the policy's ``action``."""
+        return compose(self.controller(obs), action, self.scale)
 
 
 #: the wrappers a hyperparameter entry may name (nothing is imported from a YAML string)
