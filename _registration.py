@@ -18,8 +18,8 @@ ENVS: dict[str, tuple[str, int]] = {
     "SegmentedFootStand-v0": ("bobgym.envs.standing:SegmentedFootStandEnv", 1000),
     "FlatFootStand-v0": ("bobgym.envs.standing:FlatFootStandEnv", 1000),
     "LIPStand-v0": ("bobgym.envs.standing:LIPStandEnv", 1000),
-    "BLIPMWalk-v0": ("bobgym.envs.blipm:BLIPMWalkEnv", 2000),
-    "BLIPMStand-v0": ("bobgym.envs.blipm:BLIPMStandEnv", 1000),
+    "BLIPMWalk-v0": ("bobgym.envs.blipm.env:BLIPMWalkEnv", 2000),
+    "BLIPMStand-v0": ("bobgym.envs.blipm.env:BLIPMStandEnv", 1000),
 }
 
 

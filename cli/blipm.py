@@ -83,7 +83,7 @@ def _positive(name: str, value: float) -> None:
 
 
 def _scenario(args: argparse.Namespace) -> int:
-    from bobgym.training.blipm_experiments import plot_scenario, scenario
+    from bobgym.evaluation.blipm_fig5 import plot_scenario, scenario
 
     if args.swing_torque_limit is not None:
         _positive("--swing-torque-limit", args.swing_torque_limit)
@@ -105,7 +105,7 @@ def _scenario(args: argparse.Namespace) -> int:
 
 
 def _policy(args: argparse.Namespace):
-    from bobgym.training.blipm_agent import BLIPMPolicy
+    from bobgym.evaluation.blipm_agent import BLIPMPolicy
 
     if args.agent_env not in BLIPM_ENVS:
         raise CLIError(f"--agent-env must be one of {', '.join(BLIPM_ENVS)}, got {args.agent_env}")
@@ -113,7 +113,7 @@ def _policy(args: argparse.Namespace):
 
 
 def _push_sweep(args: argparse.Namespace) -> int:
-    from bobgym.training.blipm_experiments import PUSH_DURATION, plot_push_sweep, push_sweep
+    from bobgym.evaluation.blipm_fig5 import PUSH_DURATION, plot_push_sweep, push_sweep
 
     for t in args.torques:
         _positive("--torques", t)
@@ -146,7 +146,7 @@ def _push_sweep(args: argparse.Namespace) -> int:
 
 
 def _constant_force(args: argparse.Namespace) -> int:
-    from bobgym.training.blipm_experiments import constant_force_limits
+    from bobgym.evaluation.blipm_fig5 import constant_force_limits
 
     _positive("--tol", args.tol)
     _positive("--workers", args.workers)
@@ -166,8 +166,8 @@ def _constant_force(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from bobgym.training.blipm_agent import BLIPMPolicy
-    from bobgym.training.blipm_experiments import PUSH_DURATION, compare
+    from bobgym.evaluation.blipm_agent import BLIPMPolicy
+    from bobgym.evaluation.blipm_fig5 import PUSH_DURATION, compare
 
     if args.swing_torque_limit is not None:
         _positive("--swing-torque-limit", args.swing_torque_limit)

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     with tqdm(desc=f"BoB {cfg.model}", unit="solve", disable=args.json) as bar:
         result = run_bob(cfg, out=args.out, workers=args.workers, progress=bar.update)
     if args.plot is not None:
-        from bobgym.labelers.plot import plot_bob
+        from bobgym.labelers.analysis.plot import plot_bob
 
         plot_bob(result, args.plot)
     ok = sum((p["status_min"] == "ok") + (p["status_max"] == "ok") for p in result["points"])

@@ -30,7 +30,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.seconds <= 0 or args.fps <= 0:
         raise CLIError("--seconds and --fps must be positive")
-    from bobgym.training.demo import push_recovery_demo
+    from bobgym.evaluation.demo import push_recovery_demo
 
     summary = push_recovery_demo(
         env_id=args.env,

@@ -30,8 +30,8 @@ def run(args: argparse.Namespace) -> int:
     from functools import partial
 
     from bobgym.cli import print_result
+    from bobgym.evaluation.scoring import benchmark, evaluate, load_region, trial_rows
     from bobgym.training.agents import AgentSpec
-    from bobgym.training.evaluate import benchmark, evaluate, load_region, trial_rows
     from bobgym.training.train import make_env
 
     _, bracket = benchmark(args.env)
@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     result = evaluate(args.env, args.agent, region, env_factory, agent, (joint, bracket),
                       workers=args.workers)  # fmt: skip
     if args.plot is not None:
-        from bobgym.training.evaluation_plot import plot_evaluation
+        from bobgym.evaluation.plot import plot_evaluation
 
         plot_evaluation(region, result, args.plot)
     if args.trials is not None:

@@ -40,8 +40,8 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from bobgym.cli import print_result
+    from bobgym.labelers.analysis.indicators import Boundary, from_boundary
     from bobgym.labelers.bob import default_dataset, ensure_dataset
-    from bobgym.labelers.indicators import Boundary, from_boundary
 
     if not np.all(np.isfinite(args.state)):
         raise ValueError(f"--state must be finite, got {args.state[0]} {args.state[1]}")

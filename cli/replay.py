@@ -21,8 +21,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from bobgym.cli import print_result
+    from bobgym.evaluation.replay import replay_dataset
     from bobgym.labelers.bob import default_dataset, ensure_dataset
-    from bobgym.training.replay import replay_dataset
 
     if not args.shrink > 0:
         raise ValueError(f"--shrink must be > 0, got {args.shrink}")

@@ -30,9 +30,9 @@ def run(args: argparse.Namespace) -> int:
     from bobgym.cli.indicators import DEFAULT_STATE
     from bobgym.labelers import dataset as ds
     from bobgym.labelers import trajectory
+    from bobgym.labelers.analysis.indicators import Boundary
+    from bobgym.labelers.analysis.report import MODELS, SPACING, Y, build_report
     from bobgym.labelers.bob import DATA_DIR, ensure_dataset
-    from bobgym.labelers.indicators import Boundary
-    from bobgym.labelers.report import MODELS, SPACING, Y, build_report
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")

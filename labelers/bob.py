@@ -2,7 +2,7 @@
 
 For each sampled COM position ``(x~, y~)`` on a grid of spacing ``s`` through the home COM x, the
 initial COM x-velocity is maximised and minimised (two NLPs, see
-:mod:`bobgym.labelers.transcription`). Each direction is one job: a cold start at the home
+:mod:`bobgym.labelers.ocp.transcription`). Each direction is one job: a cold start at the home
 position, then two legs (forward, backward) walking outward from it, every point warm-started
 from its last converged neighbour (retried once on failure) and each leg stopping after
 ``stop_after`` consecutive points without a valid value: the x-extent of the BoB is where no
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from bobgym.labelers import dataset as ds
-from bobgym.labelers.transcription import BobProblem, Transcription
+from bobgym.labelers.ocp.transcription import BobProblem, Transcription
 from bobgym.models import load_model, model_hash
 
 
@@ -75,10 +75,10 @@ def make_problem(name: str, **margins: float) -> BobProblem:
     see :class:`~bobgym.labelers.wholebody.WholeBodyProblem`)."""
     model = load_model(name)
     if name == "lip":
-        from bobgym.labelers.lip_problem import LipProblem
+        from bobgym.labelers.ocp.lip_problem import LipProblem
 
         return LipProblem(model)
-    from bobgym.labelers.wholebody import WholeBodyProblem
+    from bobgym.labelers.ocp.wholebody import WholeBodyProblem
 
     return WholeBodyProblem(model, segmented=(name == "segmented"), **margins)
 

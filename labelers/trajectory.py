@@ -14,7 +14,7 @@ import numpy as np
 import pyarrow.parquet as pq
 
 from bobgym.labelers import dataset as ds
-from bobgym.labelers.transcription import knot_times, spline
+from bobgym.labelers.ocp.transcription import knot_times, spline
 from bobgym.models import model_hash
 from bobgym.models.contact_modes import contact_mode
 

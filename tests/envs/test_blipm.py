@@ -12,17 +12,16 @@ from gymnasium.utils.env_checker import check_env
 
 import bobgym  # noqa: F401  (registers the env ids)
 from bobgym.envs.base import ForcePulse
-from bobgym.envs.blipm import (
+from bobgym.envs.blipm import BLIPMStandEnv, BLIPMWalkEnv
+from bobgym.envs.blipm.controller import double_support_energy, total_energy
+from bobgym.envs.blipm.model import (
     BLIPMParams,
-    BLIPMStandEnv,
-    BLIPMWalkEnv,
     double_support_force,
     double_support_spring,
     load_blipm_model,
     single_support_force,
     single_support_spring,
 )
-from bobgym.training.blipm_controller import double_support_energy, total_energy
 
 
 def _env(**kwargs):

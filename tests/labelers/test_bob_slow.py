@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from bobgym.labelers.analysis.lip import lip_boundary, lip_params_from_model
 from bobgym.labelers.bob import BobConfig, run_bob
-from bobgym.labelers.lip import lip_boundary, lip_params_from_model
 from bobgym.models import load_model
 
 

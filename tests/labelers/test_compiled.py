@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from bobgym.labelers.bob import TRANSCRIPTION, make_problem
-from bobgym.labelers.compiled import cache_dir, compiled
-from bobgym.labelers.transcription import Transcription
+from bobgym.labelers.ocp.compiled import cache_dir, compiled
+from bobgym.labelers.ocp.transcription import Transcription
 
 
 def _toy() -> ca.Function:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from bobgym.labelers.contact import (
+from bobgym.labelers.model.contact import (
     BORDER_MARGIN,
     FootParams,
     border_distance,

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from bobgym.labelers.dynamics import RigidBodyModel, actuated_limits
+from bobgym.labelers.model.dynamics import RigidBodyModel, actuated_limits
 
 CHAIN_XML = """
 <mujoco>

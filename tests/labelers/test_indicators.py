@@ -12,14 +12,14 @@ import pytest
 
 from bobgym.cli import main
 from bobgym.labelers import dataset as ds
-from bobgym.labelers.indicators import (
+from bobgym.labelers.analysis.indicators import (
     Boundary,
     equivalent_lip,
     fit_line,
     from_boundary,
     lip_closed_form,
 )
-from bobgym.labelers.lip import lip_boundary, lip_params_from_model, xcom_bounds
+from bobgym.labelers.analysis.lip import lip_boundary, lip_params_from_model, xcom_bounds
 from bobgym.models import load_model, model_hash
 
 G, M = 9.81, 56.7

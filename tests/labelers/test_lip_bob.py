@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from bobgym.labelers.analysis.lip import lip_boundary, lip_params_from_model, xcom, xcom_bounds
 from bobgym.labelers.bob import BobConfig, run_bob
-from bobgym.labelers.lip import lip_boundary, lip_params_from_model, xcom, xcom_bounds
 from bobgym.models import load_model
 
 
@@ -54,8 +54,8 @@ def test_lip_bob_matches_analytic(lp, tmp_path) -> None:
 
 def test_lip_bob_friction_limit_edges(lp) -> None:
     lo, hi = lp.x_limits
-    from bobgym.labelers.lip_problem import LipProblem
-    from bobgym.labelers.transcription import Transcription
+    from bobgym.labelers.ocp.lip_problem import LipProblem
+    from bobgym.labelers.ocp.transcription import Transcription
 
     tr = Transcription(LipProblem(load_model("lip")), n_intervals=300)
     inside = tr.solve(hi - 0.005, 1.12, "max", None)

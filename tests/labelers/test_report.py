@@ -14,17 +14,17 @@ import pytest
 from bobgym.cli import main
 from bobgym.labelers import dataset as ds
 from bobgym.labelers import trajectory
-from bobgym.labelers.bob import BobConfig, run_bob
-from bobgym.labelers.indicators import Boundary, from_boundary, lip_closed_form
-from bobgym.labelers.lip import lip_boundary, lip_params_from_model
-from bobgym.labelers.report import (
+from bobgym.labelers.analysis.indicators import Boundary, from_boundary, lip_closed_form
+from bobgym.labelers.analysis.lip import lip_boundary, lip_params_from_model
+from bobgym.labelers.analysis.report import (
     FIGURES,
     MODELS,
     build_report,
     home_recoveries,
     home_x,
 )
-from bobgym.labelers.report_plots import plot_recoveries, stick_figure
+from bobgym.labelers.analysis.report_plots import plot_recoveries, stick_figure
+from bobgym.labelers.bob import BobConfig, run_bob
 from bobgym.labelers.trajectory import Recovery
 from bobgym.models import load_model, model_hash
 

@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from bobgym.labelers.stance import ROCK_DELTA, StanceModel
+from bobgym.labelers.model.stance import ROCK_DELTA, StanceModel
 from bobgym.models import load_model
 
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from bobgym.labelers import dataset as ds
+from bobgym.labelers.analysis.lip import lip_boundary, lip_params_from_model
 from bobgym.labelers.bob import BobConfig, make_problem, run_bob
-from bobgym.labelers.lip import lip_boundary, lip_params_from_model
 from bobgym.models import load_model, model_hash
 from bobgym.models.posture import stand
 

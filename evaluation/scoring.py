@@ -350,8 +350,8 @@ def benchmark(env_id: str) -> tuple[str, tuple[float, float]]:
 def load_region(env_id: str, path: Path | None = None) -> Region:
     """The BoB of ``env_id``'s model from ``path`` (default ``runs/<model>.parquet``)."""
     from bobgym.labelers import dataset as ds
+    from bobgym.labelers.analysis.indicators import Boundary
     from bobgym.labelers.bob import default_dataset
-    from bobgym.labelers.indicators import Boundary
     from bobgym.models import model_hash
 
     model = benchmark(env_id)[0]

@@ -16,7 +16,7 @@ def plot_bob(results: dict | list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from bobgym.labelers.lip import lip_boundary, lip_params_from_model
+    from bobgym.labelers.analysis.lip import lip_boundary, lip_params_from_model
     from bobgym.models import load_model
 
     results = [results] if isinstance(results, dict) else results

@@ -7,9 +7,9 @@ import sys
 import numpy as np
 import pytest
 
+from bobgym.evaluation.replay import MARGINS, OUTSIDE_SCALE, Replayer, reference, replay_dataset
 from bobgym.labelers.bob import BobConfig, run_bob
 from bobgym.labelers.trajectory import load_points
-from bobgym.training.replay import MARGINS, OUTSIDE_SCALE, Replayer, reference, replay_dataset
 
 
 @pytest.fixture(scope="module")

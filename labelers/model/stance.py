@@ -15,7 +15,7 @@ paper's global foot angle theta1 (nose up positive):
 
 Forces come from the planar Newton-Euler equations of the MjModel's bodies (masses, COMs,
 inertias, joint anchors and axes, armature, damping), which are much smaller expressions than the
-floating-base Lagrangian of :mod:`bobgym.labelers.dynamics`, whose kinematics they reuse:
+floating-base Lagrangian of :mod:`bobgym.labelers.model.dynamics`, whose kinematics they reuse:
 
 * ground reaction ``F = sum_i m_i (a_i - g)``; its moment about the origin
   ``M = sum_i [c_i x m_i (a_i - g)]_y + I_i alpha_i`` puts the COP at ``px = -M / F_z`` (Eq. 1-4);
@@ -32,7 +32,7 @@ import casadi as ca
 import mujoco
 import numpy as np
 
-from bobgym.labelers.dynamics import RigidBodyModel
+from bobgym.labelers.model.dynamics import RigidBodyModel
 from bobgym.models.posture import pitch_coefficients
 
 ROCK_DELTA = 0.02  # rad, smoothness of the heel/ball pivot switch (within the flat band)

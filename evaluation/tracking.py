@@ -22,9 +22,9 @@ import casadi as ca
 import mujoco
 import numpy as np
 
-from bobgym.labelers.compiled import compiled
-from bobgym.labelers.contact import cop_limit_surfaces, flat_limits
-from bobgym.labelers.stance import ROOT
+from bobgym.labelers.model.contact import cop_limit_surfaces, flat_limits
+from bobgym.labelers.model.stance import ROOT
+from bobgym.labelers.ocp.compiled import compiled
 from bobgym.models.contact_modes import FOOT_FLAT
 
 BANDWIDTH = 10.0  # rad/s, natural frequency of the PD on the stance coordinates

@@ -11,8 +11,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from bobgym.labelers.indicators import Boundary, Indicators
-from bobgym.labelers.plot import STYLE
+from bobgym.labelers.analysis.indicators import Boundary, Indicators
+from bobgym.labelers.analysis.plot import STYLE
 from bobgym.labelers.trajectory import Recovery
 from bobgym.models import load_model
 

@@ -4,10 +4,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from bobgym.evaluation.tracking import COP_MARGIN, StanceTracker
 from bobgym.labelers.bob import make_problem
-from bobgym.labelers.contact import cop_limit_surfaces
+from bobgym.labelers.model.contact import cop_limit_surfaces
 from bobgym.models import load_model
-from bobgym.training.tracking import COP_MARGIN, StanceTracker
 
 
 @pytest.fixture(scope="module", params=["flat", "segmented"])

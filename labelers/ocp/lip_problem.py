@@ -15,10 +15,10 @@ import casadi as ca
 import mujoco
 import numpy as np
 
-from bobgym.labelers.contact import FootParams, flat_limits
-from bobgym.labelers.dynamics import RigidBodyModel, actuated_limits
-from bobgym.labelers.lip import lip_params_from_model
-from bobgym.labelers.transcription import BobProblem, Constraints
+from bobgym.labelers.analysis.lip import lip_params_from_model
+from bobgym.labelers.model.contact import FootParams, flat_limits
+from bobgym.labelers.model.dynamics import RigidBodyModel, actuated_limits
+from bobgym.labelers.ocp.transcription import BobProblem, Constraints
 
 
 class LipProblem(BobProblem):

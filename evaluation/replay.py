@@ -34,11 +34,11 @@ import mujoco
 import numpy as np
 
 from bobgym.envs.rest import RestRule, RestTracker
+from bobgym.evaluation.tracking import StanceTracker
 from bobgym.labelers.bob import TRANSCRIPTION, make_problem
-from bobgym.labelers.stance import ROOT
+from bobgym.labelers.model.stance import ROOT
+from bobgym.labelers.ocp.transcription import Transcription, knot_times, spline
 from bobgym.labelers.trajectory import load_points
-from bobgym.labelers.transcription import Transcription, knot_times, spline
-from bobgym.training.tracking import StanceTracker
 
 ENV_IDS = {"flat": "bobgym:FlatFootStand-v0", "segmented": "bobgym:SegmentedFootStand-v0"}
 #: robustness margins of the re-plan, most robust first: (cop m, fz / m g, friction / m g)

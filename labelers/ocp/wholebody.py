@@ -8,8 +8,8 @@ heel or the ball without slipping (the paper's arc constraints). Ground reaction
 and joint torques come from the stance model's Newton-Euler equations of the MJCF's bodies; the
 reaction acts on the toe where the COP lies ahead of the ball (tanh blend).
 
-Constraints: COP between the smooth surfaces of :mod:`bobgym.labelers.contact` (Eq. 7-9; mode 1
-for the flat foot), toe tip not below the ground, unilateral force and friction cone (Eq. 6),
+Constraints: COP between the smooth surfaces of :mod:`bobgym.labelers.model.contact`
+(Eq. 7-9; mode 1 for the flat foot), toe tip not below the ground, unilateral force and friction cone (Eq. 6),
 joint ranges, actuator torque ranges, and the torso-hip coupling, written so that forward trunk
 lean goes with hip flexion (docs/labeler.md).
 """
@@ -20,10 +20,10 @@ import casadi as ca
 import mujoco
 import numpy as np
 
-from bobgym.labelers.contact import FootParams, cop_limit_surfaces, flat_limits
-from bobgym.labelers.dynamics import actuated_limits
-from bobgym.labelers.stance import StanceModel, pitch, smooth_step
-from bobgym.labelers.transcription import JOINT_RANGE_MARGIN, BobProblem, Constraints
+from bobgym.labelers.model.contact import FootParams, cop_limit_surfaces, flat_limits
+from bobgym.labelers.model.dynamics import actuated_limits
+from bobgym.labelers.model.stance import StanceModel, pitch, smooth_step
+from bobgym.labelers.ocp.transcription import JOINT_RANGE_MARGIN, BobProblem, Constraints
 from bobgym.models import custom_numeric
 
 TOE_SHARE_DELTA = 0.002  # m, smoothness of the COP-on-toe switch

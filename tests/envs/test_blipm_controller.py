@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 
 from bobgym.cli import main
-from bobgym.envs.blipm import BLIPMParams, BLIPMWalkEnv, double_support_force, load_blipm_model
-from bobgym.training import blipm_experiments as ex
-from bobgym.training.blipm_controller import (
+from bobgym.envs.blipm import BLIPMWalkEnv
+from bobgym.envs.blipm.controller import (
     ReactiveBalanceController,
     double_support_energy,
     double_support_length,
@@ -17,6 +16,8 @@ from bobgym.training.blipm_controller import (
     swing_target,
     total_energy,
 )
+from bobgym.envs.blipm.model import BLIPMParams, double_support_force, load_blipm_model
+from bobgym.evaluation import blipm_fig5 as ex
 
 P = BLIPMParams.from_model(load_blipm_model())
 

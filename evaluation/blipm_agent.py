@@ -69,7 +69,7 @@ class BLIPMPolicy:
     def __call__(self, env):
         """The policy for one run of ``env`` (a ``BLIPMWalkEnv`` or ``BLIPMStandEnv``)."""
         if self.is_controller:
-            from bobgym.training.blipm_controller import ReactiveBalanceController
+            from bobgym.envs.blipm.controller import ReactiveBalanceController
 
             return ReactiveBalanceController(env.params)
         key = (self.agent, self.env_id)

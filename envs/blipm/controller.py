@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from bobgym.envs.blipm import TOUCHDOWN_ANGLE_TOLERANCE, BLIPMParams
+from bobgym.envs.blipm.model import TOUCHDOWN_ANGLE_TOLERANCE, BLIPMParams
 
 
 def required_energy_change(

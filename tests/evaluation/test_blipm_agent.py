@@ -6,8 +6,8 @@ import pickle
 import pytest
 
 from bobgym.cli import main
-from bobgym.training import blipm_experiments as ex
-from bobgym.training.blipm_agent import BLIPMPolicy
+from bobgym.evaluation import blipm_fig5 as ex
+from bobgym.evaluation.blipm_agent import BLIPMPolicy
 
 
 def _shipped(env_id):

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from bobgym.labelers.plot import save_state_plane
-from bobgym.training.evaluate import Evaluation, Region
+from bobgym.evaluation.scoring import Evaluation, Region
+from bobgym.labelers.analysis.plot import save_state_plane
 
 
 def plot_evaluation(region: Region, evaluation: Evaluation, path: Path) -> None:

@@ -1,6 +1,6 @@
 """The state-space report (paper "State-Space Characterization of Balanced Regions"): a Markdown
 file with the Fig. 6-8 analogs as PNGs and the Table 1-2 analogs, each number next to its
-definition. Every indicator comes from :mod:`bobgym.labelers.indicators`.
+definition. Every indicator comes from :mod:`bobgym.labelers.analysis.indicators`.
 """
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ from pathlib import Path
 
 import mujoco
 
-from bobgym.labelers.indicators import Boundary, Indicators, from_boundary, lip_closed_form
-from bobgym.labelers.plot import plot_bob
-from bobgym.labelers.report_plots import plot_fits, plot_recoveries
+from bobgym.labelers.analysis.indicators import Boundary, Indicators, from_boundary, lip_closed_form
+from bobgym.labelers.analysis.plot import plot_bob
+from bobgym.labelers.analysis.report_plots import plot_fits, plot_recoveries
 from bobgym.labelers.trajectory import Recovery
 from bobgym.models import load_model
 

@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from bobgym.cli import main
-from bobgym.training.agents import load_agent
-from bobgym.training.evaluate import (
+from bobgym.evaluation.scoring import (
     Protocol,
     Region,
     closed_range,
@@ -18,6 +17,7 @@ from bobgym.training.evaluate import (
     load_region,
     solve_lean,
 )
+from bobgym.training.agents import load_agent
 from bobgym.training.train import make_env
 
 

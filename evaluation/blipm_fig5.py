@@ -26,8 +26,8 @@ import numpy as np
 
 from bobgym.envs.base import ForcePulse
 from bobgym.envs.blipm import BLIPMStandEnv, BLIPMWalkEnv
-from bobgym.training.blipm_agent import BLIPMPolicy
-from bobgym.training.blipm_controller import ReactiveBalanceController
+from bobgym.envs.blipm.controller import ReactiveBalanceController
+from bobgym.evaluation.blipm_agent import BLIPMPolicy
 
 CONTROLLER = BLIPMPolicy()
 #: the walking push protocol (:func:`survives_walking_push`): v* m/s, push onset s, run length s

@@ -51,8 +51,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from bobgym.labelers.contact import FootParams, flat_limits
-from bobgym.labelers.lip import LipParams, xcom
+from bobgym.labelers.analysis.lip import LipParams, xcom
+from bobgym.labelers.model.contact import FootParams, flat_limits
 from bobgym.models import custom_numeric, load_model
 
 
