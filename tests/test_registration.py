@@ -8,11 +8,11 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 
-from bobgym._registration import ENVS
+from bobgym.catalogue import env_ids
 
 
 def test_import_registers_every_env():
-    for env_id in ENVS:
+    for env_id in env_ids():
         assert env_id in gym.registry
     assert gym.spec("SegmentedFootStand-v0").entry_point.startswith("bobgym.envs")
 

@@ -52,9 +52,9 @@ def check_env_id(env_id: str) -> None:
     import bobgym  # noqa: F401
 
     if env_id not in gym.registry:
-        from bobgym._registration import ENVS
+        from bobgym.catalogue import env_ids
 
-        raise ValueError(f"unknown env id {env_id!r}; bobgym's ids: {', '.join(ENVS)}")
+        raise ValueError(f"unknown env id {env_id!r}; bobgym's ids: {', '.join(env_ids())}")
 
 
 def model_of_env(env_id: str) -> str | None:
