@@ -9,9 +9,9 @@ and joint torques come from the stance model's Newton-Euler equations of the MJC
 reaction acts on the toe where the COP lies ahead of the ball (tanh blend).
 
 Constraints: COP between the smooth surfaces of :mod:`bobgym.labelers.model.contact`
-(Eq. 7-9; mode 1 for the flat foot), toe tip not below the ground, unilateral force and friction cone (Eq. 6),
-joint ranges, actuator torque ranges, and the torso-hip coupling, written so that forward trunk
-lean goes with hip flexion (docs/labeler.md).
+(Eq. 7-9; mode 1 for the flat foot), toe tip not below the ground, unilateral force and friction
+cone (Eq. 6), joint ranges, actuator torque ranges, and the torso-hip coupling, written so that
+forward trunk lean goes with hip flexion (docs/labeler.md).
 """
 
 from __future__ import annotations
