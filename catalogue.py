@@ -144,3 +144,7 @@ def env_table() -> str:
     for e in ENVS:
         lines.append(f"| `{e.id}` | {model(e.model).description} | {e.control} | {e.stance} |")
     return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(env_table())

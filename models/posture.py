@@ -3,17 +3,27 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
 
-ROOT_JOINTS = {"footx", "footz", "footy"}  # the bipeds' floating base: the foot at the ankle
+#: the bipeds' floating base, the foot at the ankle: slide x, slide z, hinge y
+ROOT_JOINTS = ("footx", "footz", "footy")
 
 
-def pitch(xmat: np.ndarray) -> float:
-    """MuJoCo pitch (rotation about +y) of a body from its 3x3 (or flat 9) orientation matrix."""
-    m = np.asarray(xmat).ravel()
-    return math.atan2(m[2], m[0])
+def pitch(rot: Any) -> Any:
+    """MuJoCo pitch (rotation about +y) of a body from its orientation matrix.
+
+    A numeric 3x3 matrix (or MuJoCo's flat 9 ``xmat``) gives a float; a CasADi 3x3 matrix gives
+    a CasADi expression (the labeler's symbolic kinematics).
+    """
+    if isinstance(rot, (np.ndarray, list, tuple)):
+        m = np.asarray(rot).ravel()
+        return math.atan2(m[2], m[0])
+    import casadi as ca  # a symbolic matrix: CasADi is loaded already
+
+    return ca.atan2(rot[0, 2], rot[0, 0])
 
 
 def foot_bodies(model: mujoco.MjModel) -> tuple[int, int]:
@@ -50,13 +60,21 @@ def stand(
     unknown = set(joints) - {model.joint(i).name for i in range(model.njnt)}
     if unknown:
         raise ValueError(f"unknown joint(s) {sorted(unknown)}")
-    if set(joints) & ROOT_JOINTS:
+    if set(joints) & set(ROOT_JOINTS):
         raise ValueError("the floating base is the foot, flat at home; give only joint angles")
     data.qpos[:] = model.qpos0
     data.qvel[:] = 0.0
     for name, value in joints.items():
         data.qpos[model.joint(name).qposadr[0]] = value
     mujoco.mj_forward(model, data)
+
+
+def home_com(model: mujoco.MjModel) -> np.ndarray:
+    """COM (x, z) of the home posture (:func:`stand` with every joint at 0): the subtree COM of
+    the root body, the project's COM convention."""
+    data = mujoco.MjData(model)
+    stand(model, data)
+    return data.subtree_com[1][[0, 2]].copy()
 
 
 def pitch_coefficients(model: mujoco.MjModel, body: int | str) -> np.ndarray:

@@ -3,11 +3,13 @@
 import subprocess
 import sys
 import sysconfig
+import zipfile
 from pathlib import Path
 
 import gymnasium as gym
 import pytest
 
+import bobgym
 from bobgym.catalogue import env_ids
 
 
@@ -25,8 +27,26 @@ def test_module_prefixed_id_works_without_import():
 
 def test_plain_gym_make_after_install():
     pth = Path(sysconfig.get_paths()["purelib"]) / "bobgym_gymnasium.pth"
-    if not pth.exists():
-        pytest.skip("editable install: the registration .pth ships only with `pip install .`")
+    assert pth.read_text().strip() == "import bobgym", "the install did not ship the .pth"
     code = "import gymnasium as gym; print(gym.make('SegmentedFootStand-v0').spec.id)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.strip() == "SegmentedFootStand-v0", out.stderr
+
+
+@pytest.mark.parametrize("hook", ["build_wheel", "build_editable"])
+def test_both_install_modes_ship_the_pth(hook, tmp_path):
+    """``pip install .`` and ``pip install -e .`` (how contributors work) both register the ids:
+    the wheel that setuptools' PEP 517/660 hook builds has ``bobgym_gymnasium.pth`` at its
+    top level, where pip puts it into site-packages."""
+    root = Path(bobgym.__file__).resolve().parent
+    if not (root / "pyproject.toml").exists():
+        pytest.skip("bobgym is not imported from a source checkout")
+    code = f"import sys; from setuptools import build_meta; print(build_meta.{hook}(sys.argv[1]))"
+    out = subprocess.run(
+        [sys.executable, "-c", code, str(tmp_path)],
+        cwd=root, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    wheel = tmp_path / out.stdout.strip().splitlines()[-1]
+    with zipfile.ZipFile(wheel) as zf:
+        assert zf.read("bobgym_gymnasium.pth").decode().strip() == "import bobgym"

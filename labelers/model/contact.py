@@ -63,10 +63,10 @@ class FootParams:
         )
 
 
-def _step(z: Any) -> Any:
-    if isinstance(z, (ca.SX, ca.MX, ca.DM)):
-        return 0.5 * (1 + ca.tanh(z))
-    return 0.5 * (1 + np.tanh(z))
+def smooth_step(z: Any) -> Any:
+    """The smooth step ``s(z) = (1 + tanh z) / 2`` of a float, numpy array or CasADi expression."""
+    tanh = ca.tanh if isinstance(z, (ca.SX, ca.MX, ca.DM)) else np.tanh
+    return 0.5 * (1 + tanh(z))
 
 
 def cop_limit_surfaces(theta1: Any, theta2: Any, foot: FootParams) -> tuple[Any, Any]:
@@ -74,9 +74,9 @@ def cop_limit_surfaces(theta1: Any, theta2: Any, foot: FootParams) -> tuple[Any,
 
     Works on floats, numpy arrays and CasADi expressions alike.
     """
-    b = _step((FOOT_FLAT[0] - theta1) / DELTA)
-    h = _step((theta1 - FOOT_FLAT[1]) / DELTA)
-    t = _step((theta2 - TOE_FLAT) / DELTA)
+    b = smooth_step((FOOT_FLAT[0] - theta1) / DELTA)
+    h = smooth_step((theta1 - FOOT_FLAT[1]) / DELTA)
+    t = smooth_step((theta2 - TOE_FLAT) / DELTA)
     fl, hl, al = foot.fl, foot.hl, foot.al
     lower = -hl + (al + hl) * b
     upper = (fl - hl) - (fl - hl - al - EPS * b) * t * (1 - h) - (fl - EPS) * h
@@ -114,4 +114,5 @@ __all__ = [
     "cop_limit_surfaces",
     "flat_limits",
     "piecewise_limits",
+    "smooth_step",
 ]

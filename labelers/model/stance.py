@@ -32,21 +32,12 @@ import casadi as ca
 import mujoco
 import numpy as np
 
+from bobgym.labelers.model.contact import smooth_step
 from bobgym.labelers.model.dynamics import RigidBodyModel
-from bobgym.models.posture import pitch_coefficients
+from bobgym.models.posture import ROOT_JOINTS as ROOT
+from bobgym.models.posture import pitch, pitch_coefficients
 
 ROCK_DELTA = 0.02  # rad, smoothness of the heel/ball pivot switch (within the flat band)
-ROOT = ("footx", "footz", "footy")  # the floating base: the foot
-
-
-def pitch(rot: ca.SX) -> ca.SX:
-    """MuJoCo pitch (rotation about +y) of a symbolic rotation matrix."""
-    return ca.atan2(rot[0, 2], rot[0, 0])
-
-
-def smooth_step(z: ca.SX) -> ca.SX:
-    """``(1 + tanh z) / 2``."""
-    return 0.5 * (1 + ca.tanh(z))
 
 
 def _cross_y(a: ca.SX, bx: ca.SX, bz: ca.SX) -> ca.SX:
@@ -192,6 +183,5 @@ class StanceModel:
             data = mujoco.MjData(m)
             data.qpos[:] = qpos
             mujoco.mj_kinematics(m, data)
-            xmat = data.body("foot").xmat
-            r.insert(0, -float(np.arctan2(xmat[2], xmat[0])))
+            r.insert(0, -pitch(data.body("foot").xmat))
         return np.array(r)

@@ -1,0 +1,24 @@
+"""The install ships every package of the source tree."""
+
+from pathlib import Path
+
+import pytest
+
+import bobgym
+
+tomllib = pytest.importorskip("tomllib")
+ROOT = Path(bobgym.__file__).resolve().parent
+
+
+def test_every_package_directory_is_installed():
+    if not (ROOT / "pyproject.toml").exists():
+        pytest.skip("bobgym is not imported from a source checkout")
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(config["packages"])
+    skip = {"tests", "benchmarks", "build", "docs"}
+    found = {
+        ".".join(("bobgym", *init.parent.relative_to(ROOT).parts)).rstrip(".")
+        for init in ROOT.rglob("__init__.py")
+        if not skip & set(init.relative_to(ROOT).parts) and ".git" not in init.parts
+    }
+    assert found == listed
