@@ -64,21 +64,22 @@ MODELS: tuple[Model, ...] = (
     Model("blipm", "blipm.xml", BLIPM, "bipedal linear inverted pendulum (bLIPM)"),
 )  # fmt: skip
 
-_STANDING = "bobgym.envs.baseline:StandingController"
-_REACTIVE = "bobgym.envs.blipm.controller:ReactiveBalanceController"
+#: the baseline policies (:attr:`Env.baseline`)
+STANDING = "bobgym.envs.baseline:StandingController"
+REACTIVE = "bobgym.envs.blipm.controller:ReactiveBalanceController"
 
 ENVS: tuple[Env, ...] = (
     Env("SegmentedFootStand-v0", "bobgym.envs.standing:SegmentedFootStandEnv", 1000, "segmented",
-        "stand", _STANDING, "5 joint torques", "contact modes 1, 2, 4, 5, 7",
+        "stand", STANDING, "5 joint torques", "contact modes 1, 2, 4, 5, 7",
         lean_bracket=(-0.3, 0.3)),
     Env("FlatFootStand-v0", "bobgym.envs.standing:FlatFootStandEnv", 1000, "flat", "stand",
-        _STANDING, "4 joint torques", "mode 1", lean_bracket=(-0.3, 0.3)),
-    Env("LIPStand-v0", "bobgym.envs.standing:LIPStandEnv", 1000, "lip", "stand", _STANDING,
+        STANDING, "4 joint torques", "mode 1", lean_bracket=(-0.3, 0.3)),
+    Env("LIPStand-v0", "bobgym.envs.standing:LIPStandEnv", 1000, "lip", "stand", STANDING,
         "ankle torque", "COP in the foot, friction", lean_bracket=(-0.5, 0.5)),
-    Env("BLIPMWalk-v0", "bobgym.envs.blipm.env:BLIPMWalkEnv", 2000, "blipm", "walk", _REACTIVE,
+    Env("BLIPMWalk-v0", "bobgym.envs.blipm.env:BLIPMWalkEnv", 2000, "blipm", "walk", REACTIVE,
         "swing-foot target, double-support length", "single or double support, legs within l_max"),
     Env("BLIPMStand-v0", "bobgym.envs.blipm.env:BLIPMStandEnv", 1000, "blipm", "stand",
-        _REACTIVE, "swing-foot target, double-support length",
+        REACTIVE, "swing-foot target, double-support length",
         "single or double support, legs within l_max"),
 )  # fmt: skip
 
@@ -114,15 +115,20 @@ def model_names(family: str | None = None, bob: bool | None = None) -> list[str]
 
 
 def env_ids(
-    model: str | None = None, family: str | None = None, scored: bool | None = None
+    model: str | None = None,
+    family: str | None = None,
+    scored: bool | None = None,
+    baseline: str | None = None,
 ) -> list[str]:
-    """Env ids, optionally of one model, one model family, or only those scored against a BoB."""
+    """Env ids, optionally of one model, one model family, only those scored against a BoB, or
+    only those whose baseline policy is ``baseline`` (:data:`STANDING`, :data:`REACTIVE`)."""
     return [
         e.id
         for e in ENVS
         if (model is None or e.model == model)
         and (family is None or _family(e.model) == family)
         and (scored is None or (e.lean_bracket is not None) == scored)
+        and (baseline is None or e.baseline == baseline)
     ]
 
 

@@ -3,7 +3,7 @@
 Goal (issue 3): the whole segmented-foot BoB under 60 s on 2 cores, each solve under 1 s. The
 peer measured in the same run is the LIP BoB through the same NLP code path.
 
-    python benchmarks/bob_speed.py [--model segmented] [--spacing 0.02] [--workers 2]
+    python benchmarks/bob_speed.py [--model segmented] [--spacing S] [--workers 2]
                                    [--max-points N] [--intervals N]
 """
 
@@ -12,13 +12,15 @@ from __future__ import annotations
 import argparse
 import json
 
+from bobgym import catalogue
+from bobgym.labelers import DEFAULT_SPACING
 from bobgym.labelers.bob import BobConfig, run_bob
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--model", default="segmented")
-    ap.add_argument("--spacing", type=float, default=0.02)
+    ap.add_argument("--model", default="segmented", choices=catalogue.model_names(bob=True))
+    ap.add_argument("--spacing", type=float, default=DEFAULT_SPACING)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--max-points", type=int, default=None)
     ap.add_argument("--intervals", type=int, default=None)

@@ -44,13 +44,20 @@ def add_dataset_arguments(p: argparse.ArgumentParser, use: str) -> None:
     and ``--workers`` of that computation."""
     from pathlib import Path
 
+    from bobgym.labelers import DEFAULT_SPACING
+
     p.add_argument(
         "--dataset",
         type=Path,
         default=None,
         help=f"BoB dataset to {use}, or to write if absent (default runs/<model>.parquet)",
     )
-    p.add_argument("--spacing", type=float, default=0.02, help="x~ spacing if the BoB is computed")
+    p.add_argument(
+        "--spacing",
+        type=float,
+        default=DEFAULT_SPACING,
+        help="x~ spacing in m if the BoB is computed (%(default)s)",
+    )
     p.add_argument("--workers", type=int, default=1, help="worker processes (solves, replays)")
 
 

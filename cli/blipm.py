@@ -6,10 +6,9 @@ from __future__ import annotations
 import argparse
 import json
 
-from bobgym.cli import CLIError
+from bobgym import catalogue
 
 DEFAULT_TORQUES = tuple(range(150, 951, 50))
-BLIPM_ENVS = ("BLIPMStand-v0", "BLIPMWalk-v0")
 AGENT_HELP = (
     "controller (the paper's reactive controller), pretrained (the agent shipped for --agent-env)"
     " or a run directory / model zip (SB3 pickles: only files you trust)"
@@ -22,7 +21,8 @@ def _add_agent(parser, default: str) -> None:
         "--agent-env",
         default="BLIPMStand-v0",
         metavar="ID",
-        help=f"env the agent was trained on: {' or '.join(BLIPM_ENVS)} (default BLIPMStand-v0)",
+        help="env the agent was trained on: "
+        f"{' or '.join(catalogue.env_ids(family=catalogue.BLIPM))} (default BLIPMStand-v0)",
     )
 
 
@@ -77,16 +77,9 @@ def add_parser(subparsers) -> None:
     const.set_defaults(func=_constant_force)
 
 
-def _positive(name: str, value: float) -> None:
-    if not value > 0:
-        raise CLIError(f"{name} must be positive, got {value}")
-
-
 def _scenario(args: argparse.Namespace) -> int:
     from bobgym.evaluation.blipm_fig5 import plot_scenario, scenario
 
-    if args.swing_torque_limit is not None:
-        _positive("--swing-torque-limit", args.swing_torque_limit)
     result = scenario(args.swing_torque_limit)
     if args.plot:
         plot_scenario(result, args.plot)
@@ -107,20 +100,12 @@ def _scenario(args: argparse.Namespace) -> int:
 def _policy(args: argparse.Namespace):
     from bobgym.evaluation.blipm_agent import BLIPMPolicy
 
-    if args.agent_env not in BLIPM_ENVS:
-        raise CLIError(f"--agent-env must be one of {', '.join(BLIPM_ENVS)}, got {args.agent_env}")
     return BLIPMPolicy(args.agent, args.agent_env)
 
 
 def _push_sweep(args: argparse.Namespace) -> int:
     from bobgym.evaluation.blipm_fig5 import PUSH_DURATION, plot_push_sweep, push_sweep
 
-    for t in args.torques:
-        _positive("--torques", t)
-    _positive("--push-step", args.push_step)
-    _positive("--push-tol", args.push_tol)
-    _positive("--speed-tol", args.speed_tol)
-    _positive("--workers", args.workers)
     rows = push_sweep(
         args.torques,
         args.push_step,
@@ -148,10 +133,6 @@ def _push_sweep(args: argparse.Namespace) -> int:
 def _constant_force(args: argparse.Namespace) -> int:
     from bobgym.evaluation.blipm_fig5 import constant_force_limits
 
-    _positive("--tol", args.tol)
-    _positive("--workers", args.workers)
-    if not 0 < args.target_speed <= 2.5:
-        raise CLIError(f"--target-speed must lie in (0, 2.5] m/s, got {args.target_speed}")
     result = constant_force_limits(
         args.target_speed, args.tol, workers=args.workers, progress=not args.json
     )
@@ -169,13 +150,6 @@ def _compare(args: argparse.Namespace) -> int:
     from bobgym.evaluation.blipm_agent import BLIPMPolicy
     from bobgym.evaluation.blipm_fig5 import PUSH_DURATION, compare
 
-    if args.swing_torque_limit is not None:
-        _positive("--swing-torque-limit", args.swing_torque_limit)
-    _positive("--push-step", args.push_step)
-    _positive("--push-tol", args.push_tol)
-    _positive("--workers", args.workers)
-    if not 0 < args.target_speed <= 2.5:
-        raise CLIError(f"--target-speed must lie in (0, 2.5] m/s, got {args.target_speed}")
     policies = [_policy(args)]
     if not policies[0].is_controller:  # the controller at 1 ms and at the agent's rate
         policies.append(BLIPMPolicy())

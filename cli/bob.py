@@ -5,13 +5,20 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from bobgym import catalogue
+from bobgym.labelers import DEFAULT_SPACING
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register the ``bob`` sub-command."""
     p = subparsers.add_parser("bob", help="Boundary of Balance by trajectory optimisation")
-    p.add_argument("--model", required=True, help="lip, flat or segmented")
-    p.add_argument("--spacing", type=float, default=0.02, help="x~ grid spacing in m")
-    p.add_argument("--y", type=float, default=1.12, help="initial COM height y~ in m")
+    p.add_argument("--model", required=True, choices=catalogue.model_names(bob=True))
+    p.add_argument(
+        "--spacing", type=float, default=DEFAULT_SPACING, help="x~ grid spacing in m (%(default)s)"
+    )
+    p.add_argument(
+        "--y", type=float, default=None, help="initial COM height y~ in m (default: lip_y0)"
+    )
     p.add_argument("--out", type=Path, default=None, help="Parquet dataset (resumes if present)")
     p.add_argument("--plot", type=Path, default=None, help="state-space figure (PNG)")
     p.add_argument("--workers", type=int, default=1, help="solver processes")
@@ -30,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from bobgym.cli import print_result
-    from bobgym.labelers.bob import BobConfig, run_bob
+    from bobgym.labelers.bob import BobConfig, check_workers, run_bob
 
     cfg = BobConfig(
         model=args.model,
@@ -40,8 +47,7 @@ def run(args: argparse.Namespace) -> int:
         max_points=args.max_points,
         extend=args.extend,
     )
-    if args.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    check_workers(args.workers)  # before the progress bar shows
     with tqdm(desc=f"BoB {cfg.model}", unit="solve", disable=args.json) as bar:
         result = run_bob(cfg, out=args.out, workers=args.workers, progress=bar.update)
     if args.plot is not None:

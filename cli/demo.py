@@ -6,9 +6,11 @@ import argparse
 import json
 from pathlib import Path
 
-from bobgym.cli import CLIError, print_result
+from bobgym import catalogue
+from bobgym.cli import print_result
 
-STAND_ENVS = ("SegmentedFootStand-v0", "FlatFootStand-v0", "LIPStand-v0")
+#: the envs of the baseline standing controller
+STAND_ENVS = catalogue.env_ids(baseline=catalogue.STANDING)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -28,8 +30,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.seconds <= 0 or args.fps <= 0:
-        raise CLIError("--seconds and --fps must be positive")
     from bobgym.evaluation.demo import push_recovery_demo
 
     summary = push_recovery_demo(

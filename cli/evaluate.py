@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from bobgym import catalogue
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register the ``evaluate`` sub-command."""
     p = subparsers.add_parser("evaluate", help="score an agent against the BoB of its model")
-    p.add_argument("--env", required=True, help="SegmentedFootStand-v0, FlatFootStand-v0, ...")
+    p.add_argument("--env", required=True, help=", ".join(catalogue.env_ids(scored=True)))
     p.add_argument(
         "--agent",
         required=True,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from bobgym import catalogue
 from bobgym.cli import add_dataset_arguments
 
 #: the paper's example state of Table 2 (m, m/s)
@@ -13,17 +14,19 @@ DEFAULT_STATE = (-0.1, 0.5)
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register the ``indicators`` sub-command."""
     p = subparsers.add_parser("indicators", help="BoB balance indicators and state margins")
-    p.add_argument("--model", required=True, choices=("lip", "flat", "segmented"))
+    p.add_argument("--model", required=True, choices=catalogue.model_names(bob=True))
     p.add_argument(
         "--state",
         nargs=2,
         type=float,
         metavar=("X", "XDOT"),
         default=DEFAULT_STATE,
-        help="COM state in m and m/s (default: the paper's Table 2 state -0.1 0.5)",
+        help="COM state in m and m/s (default: the paper's Table 2 state %(default)s)",
     )
     add_dataset_arguments(p, "reuse")
-    p.add_argument("--y", type=float, default=1.12, help="COM height y~ of the BoB in m")
+    p.add_argument(
+        "--y", type=float, default=None, help="COM height y~ of the BoB in m (default: lip_y0)"
+    )
     p.add_argument(
         "--fit-range",
         nargs=2,
@@ -37,17 +40,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from bobgym.cli import print_result
-    from bobgym.labelers.analysis.indicators import Boundary, from_boundary
-    from bobgym.labelers.bob import default_dataset, ensure_dataset
+    from bobgym.labelers.analysis.indicators import Boundary, check_state, from_boundary
+    from bobgym.labelers.bob import default_dataset, default_y, ensure_dataset
 
-    if not np.all(np.isfinite(args.state)):
-        raise ValueError(f"--state must be finite, got {args.state[0]} {args.state[1]}")
+    check_state(*args.state)  # before a missing dataset is computed
     path = args.dataset or default_dataset(args.model)
-    rows = ensure_dataset(args.model, path, args.y, args.spacing, args.workers)
-    b = Boundary.from_rows(rows, args.y)
+    y = default_y(args.model) if args.y is None else args.y
+    rows = ensure_dataset(args.model, path, y, args.spacing, args.workers)
+    b = Boundary.from_rows(rows, y)
     ind = from_boundary(args.model, b, tuple(args.fit_range) if args.fit_range else None)
     res = ind.to_json(tuple(args.state))
     s = res["state"]

@@ -5,13 +5,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from bobgym import catalogue
 from bobgym.cli import add_dataset_arguments
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register the ``replay`` sub-command."""
     p = subparsers.add_parser("replay", help="replay BoB optimal recoveries in the MuJoCo env")
-    p.add_argument("--model", required=True, choices=("flat", "segmented"))
+    whole_body = catalogue.model_names(family=catalogue.WHOLE_BODY, bob=True)
+    p.add_argument("--model", required=True, choices=whole_body)
     add_dataset_arguments(p, "replay")
     p.add_argument("--shrink", type=float, default=0.95, help="initial velocity scale (> 0)")
     p.add_argument("--video", type=Path, default=None, help="write a few replay GIFs here")
@@ -21,11 +23,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from bobgym.cli import print_result
-    from bobgym.evaluation.replay import replay_dataset
+    from bobgym.evaluation.replay import check_shrink, replay_dataset
     from bobgym.labelers.bob import default_dataset, ensure_dataset
 
-    if not args.shrink > 0:
-        raise ValueError(f"--shrink must be > 0, got {args.shrink}")
+    check_shrink(args.shrink)  # before a missing dataset is computed
     path = args.dataset or default_dataset(args.model)
     ensure_dataset(args.model, path, spacing=args.spacing, workers=args.workers)
     res = replay_dataset(path, args.model, args.shrink, args.video, workers=args.workers)

@@ -31,20 +31,24 @@ def run(args: argparse.Namespace) -> int:
     from bobgym.labelers import dataset as ds
     from bobgym.labelers import trajectory
     from bobgym.labelers.analysis.indicators import Boundary
-    from bobgym.labelers.analysis.report import MODELS, SPACING, Y, build_report
-    from bobgym.labelers.bob import DATA_DIR, ensure_dataset
+    from bobgym.labelers.analysis.report import MODELS, build_report
+    from bobgym.labelers.bob import (
+        DATA_DIR,
+        check_workers,
+        default_dataset,
+        default_y,
+        ensure_dataset,
+    )
 
-    if args.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    cache = args.cache or DATA_DIR
-    paths = {m: cache / f"{m}.parquet" for m in MODELS}
+    check_workers(args.workers)  # before any BoB is computed
+    paths = {m: default_dataset(m, args.cache or DATA_DIR) for m in MODELS}
     sources = {m: f"{p} ({'reused' if p.exists() else 'computed'})" for m, p in paths.items()}
     boundaries = {}
     for m in MODELS:
         if not paths[m].exists():
             print(f"computing the {m} BoB into {paths[m]} ...", file=sys.stderr, flush=True)
-        rows = ensure_dataset(m, paths[m], Y, SPACING, args.workers)
-        boundaries[m] = Boundary.from_rows(rows, Y)
+        rows = ensure_dataset(m, paths[m], workers=args.workers)
+        boundaries[m] = Boundary.from_rows(rows, default_y(m))
 
     def recoveries(model: str) -> list:
         traj = ds.traj_path(paths[model])

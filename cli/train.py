@@ -5,12 +5,19 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from bobgym import catalogue
+from bobgym.training.config import ALGOS
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register the ``train`` sub-command."""
     p = subparsers.add_parser("train", help="train a policy (PPO or SAC) on a bobgym env")
-    p.add_argument("--env", required=True, help="env id, e.g. SegmentedFootStand-v0")
-    p.add_argument("--algo", required=True, help="ppo or sac")
+    p.add_argument(
+        "--env",
+        required=True,
+        help=f"env id: {', '.join(catalogue.env_ids())} (or any with hyperparameters)",
+    )
+    p.add_argument("--algo", required=True, help=" or ".join(ALGOS))
     p.add_argument("--timesteps", type=int, default=None, help="total env steps (default: YAML)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(

@@ -50,7 +50,8 @@ class StandingController:
         self.support = (-hl + support_margin, front - support_margin)
         self.mass_g = env.mass * env.gravity
         self.home = env.home_com
-        self.lo, self.hi = env._torque_lo, env._torque_hi
+        lo, self.hi = env.torque_limits
+        self.lo = -lo  # the magnitude of the negative limit
         self.slices = env.obs_slices
         self.qpos_index = [m.joint(j).qposadr[0] for j in self.joints]
         self.qvel_index = [m.joint(j).dofadr[0] for j in self.joints]

@@ -9,23 +9,22 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 from gymnasium import spaces
-from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from gymnasium.utils import EzPickle
 
-from bobgym.envs.base import ForcePulse, check_options, validate_action
+from bobgym.envs.base import BobgymEnv, PushSchedule, validate_action
 from bobgym.models import custom_numeric, model_path
 from bobgym.models.contact_modes import contact_mode
-from bobgym.models.posture import foot_angles, foot_bodies, stand
+from bobgym.models.posture import ROOT_JOINTS, foot_angles, foot_bodies, home_com
 
 SOLE_POINTS = ("heel", "ball", "toe")  # contact geoms, in observation order
 SOLE_SITES = {"heel": "heel", "ball": "ball", "toe": "toe_tip"}
-RESET_OPTIONS = ("push", "kick", "joints", "random_pushes")
 
 _DOC = """
     ## Action space
     ``Box(-1, 1, ({nu},))``: one normalised torque per actuated joint ({joints}). An action ``a``
-    gives the torque ``a * hi`` for ``a >= 0`` and ``a * |lo|`` for ``a < 0``, where ``[lo, hi]``
-    is the actuator's ``ctrlrange`` in the MJCF (asymmetric human strengths), so ``0`` is no torque.
+    gives the torque ``a * hi`` for ``a >= 0`` and ``a * |lo|`` for ``a < 0``, where ``(lo, hi) =
+    torque_limits`` is the actuators' ``ctrlrange`` in the MJCF (asymmetric human strengths), so
+    ``0`` is no torque.
 
     ## Observation space
     ``Box(-inf, inf, ({nobs},), float64)``, in this order:
@@ -48,9 +47,7 @@ _DOC = """
     ## Starting state
     The home posture (upright, foot flat, all joint angles 0) plus uniform noise of
     ``reset_noise_scale`` on the joint angles (the foot, the tree's root, kept flat at its home
-    place) and on the joint velocities of the upper body. With ``lean_range = (lo, hi)`` the lean
-    coordinate ({lean}: a rigid lean about the ankle, the evaluation's canonical lean) also gets a
-    uniform draw from ``[lo, hi]``, unless the reset option ``joints`` sets it.
+    place) and on the joint velocities of the upper body.
 
     ## Episode end
     *terminated* on a fall (a floor contact of any geom but the sole points, or the COM below
@@ -67,20 +64,29 @@ _DOC = """
       ``onset`` s for ``duration`` s. The whole-body momentum changes by the impulse minus what
       the ground takes back during the pulse, and the pulse also rotates the body.
     - **Velocity kick** (``kick``): at ``onset`` s the whole body above the ankle is given a rigid
-      rotation about the ankle such that the COM x-velocity jumps by exactly ``dv`` m/s, with the
-      foot at rest: the Boundary-of-Balance kind of initial condition.
+      rotation about the ankle (coordinate ``{lean}``) such that the COM x-velocity jumps by
+      exactly ``dv`` m/s, with the foot at rest: the Boundary-of-Balance kind of initial
+      condition.
 
     Reset options: ``{{"push": {{"magnitude": 80, "direction": -1, "duration": 0.1, "onset":
-    0.5}}}}`` (or a list of such dicts), ``{{"kick": {{"dv": 0.3, "onset": 0.0}}}}``,
-    ``{{"joints": {{"hip": 0.1}}}}`` (initial joint angles, foot kept flat) and
-    ``{{"random_pushes": False}}``; an exact
-    push or kick turns the random schedule off for that episode. With ``random_pushes`` on, pulses
-    come at intervals from ``push_interval_range`` s, with magnitudes from
-    ``push_magnitude_range`` N, durations from ``push_duration_range`` s and random direction, all
-    drawn from ``self.np_random``.
+    0.5}}}}`` (or a ``bobgym.envs.base.ForcePulse``, or a list of either),
+    ``{{"kick": {{"dv": 0.3, "onset": 0.0}}}}``, ``{{"joints": {{"hip": 0.1}}}}`` (initial joint
+    angles, foot kept flat) and ``{{"random_pushes": False}}``. The ``push`` option (even an
+    empty list) or a kick turns the random schedule off for that episode. With
+    ``random_pushes`` on, pulses come one after another, each at a gap from
+    ``push_interval_range`` s after the last one ended (the first after t = 0), with
+    magnitudes from ``push_magnitude_range`` N, durations from ``push_duration_range`` s and
+    random direction, all drawn from ``self.np_random`` (``bobgym.envs.base.PushSchedule``).
+    ``info`` reports ``push_force`` (N, the pulses' force in the step's last physics step) and
+    ``push_active``.
+
+    ## Readouts
+    ``measure()`` (COM, COM velocity, sole forces and contacts, COP, ground reaction, contact
+    mode of the current ``data``), ``termination(state)`` (the episode-end rule on such a state:
+    the cause, or None), ``torque_limits``, ``home_com``, ``mass``, ``gravity``, ``obs_slices``.
 
     ## Arguments
-    ``xml_file``, ``frame_skip`` (5: 100 Hz control), ``reset_noise_scale``, ``lean_range``,
+    ``xml_file``, ``frame_skip`` (5: 100 Hz control), ``reset_noise_scale``,
     ``healthy_reward``, ``com_position_weight``, ``com_velocity_weight``, ``posture_weight``,
     ``ctrl_cost_weight``, ``fall_height``, ``max_slip``, ``random_pushes``, ``push_body``,
     ``push_magnitude_range``, ``push_duration_range``, ``push_interval_range``, ``render_mode``,
@@ -88,16 +94,16 @@ _DOC = """
 """
 
 
-class StandingEnv(MujocoEnv, EzPickle):
+class StandingEnv(BobgymEnv):
     """Base of the standing push-recovery envs; subclasses set the model and its rules."""
 
     MODEL = ""
-    LEAN_JOINT = "ankle"  # the coordinate of the canonical lean (``lean_range``)
+    #: a rigid lean about the ankle: the evaluation's canonical lean and the velocity kick's axis
+    LEAN_JOINT = "ankle"
     ALLOWED_MODES: tuple[int, ...] = (1,)
     DEFAULT_FALL_HEIGHT = 0.7
     DEFAULT_PUSH_BODY = "trunk"
-
-    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
+    RESET_OPTIONS = ("kick", "joints")
 
     def __init__(
         self,
@@ -121,46 +127,34 @@ class StandingEnv(MujocoEnv, EzPickle):
         height: int = 480,
         camera_name: str | None = None,
         default_camera_config: dict | None = None,
-        lean_range: tuple[float, float] | None = None,
         **kwargs,
     ):
-        fall_height = self.DEFAULT_FALL_HEIGHT if fall_height is None else fall_height
-        push_body = push_body or self.DEFAULT_PUSH_BODY
         EzPickle.__init__(
-            self, xml_file, frame_skip, reset_noise_scale, healthy_reward, com_position_weight,
-            com_velocity_weight, posture_weight, ctrl_cost_weight, fall_height, max_slip,
-            random_pushes, push_body, push_magnitude_range, push_duration_range,
-            push_interval_range, render_mode, width, height, camera_name, default_camera_config,
-            lean_range, **kwargs,
+            self, xml_file=xml_file, frame_skip=frame_skip, reset_noise_scale=reset_noise_scale,
+            healthy_reward=healthy_reward, com_position_weight=com_position_weight,
+            com_velocity_weight=com_velocity_weight, posture_weight=posture_weight,
+            ctrl_cost_weight=ctrl_cost_weight, fall_height=fall_height, max_slip=max_slip,
+            random_pushes=random_pushes, push_body=push_body,
+            push_magnitude_range=push_magnitude_range, push_duration_range=push_duration_range,
+            push_interval_range=push_interval_range, render_mode=render_mode, width=width,
+            height=height, camera_name=camera_name, default_camera_config=default_camera_config,
+            **kwargs,
         )  # fmt: skip
-        for name, rng in (
-            ("push_magnitude_range", push_magnitude_range),
-            ("push_duration_range", push_duration_range),
-            ("push_interval_range", push_interval_range),
-        ):
-            if len(rng) != 2 or not 0 <= rng[0] <= rng[1]:
-                raise ValueError(f"{name} must be (low, high) with 0 <= low <= high, got {rng}")
-        if push_duration_range[0] <= 0 or push_interval_range[1] <= 0:
-            raise ValueError("push durations and intervals must be positive")
-        if frame_skip < 1:
-            raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
-        if lean_range is not None and not (
-            len(lean_range) == 2
-            and np.all(np.isfinite(lean_range))
-            and lean_range[0] <= lean_range[1]
-        ):
-            raise ValueError(
-                f"lean_range must be finite (low, high) with low <= high, got {lean_range}"
-            )
-        self._lean_range = None if lean_range is None else tuple(map(float, lean_range))
+        self._init_pushes(
+            random_pushes,
+            PushSchedule(
+                magnitude=push_magnitude_range,
+                duration=push_duration_range,
+                onset=push_interval_range,
+                interval=push_interval_range,
+            ),
+        )
         self._reset_noise_scale = reset_noise_scale
         self._weights = (com_position_weight, com_velocity_weight, posture_weight, ctrl_cost_weight)
         self._healthy_reward = healthy_reward
-        self._fall_height = fall_height
+        self._fall_height = self.DEFAULT_FALL_HEIGHT if fall_height is None else fall_height
         self._max_slip = max_slip
-        self._random_pushes = random_pushes
-        self._push_ranges = (push_magnitude_range, push_duration_range, push_interval_range)
-        MujocoEnv.__init__(
+        BobgymEnv.__init__(
             self,
             xml_file or str(model_path(self.MODEL)),
             frame_skip,
@@ -172,9 +166,9 @@ class StandingEnv(MujocoEnv, EzPickle):
             default_camera_config=default_camera_config
             or {"trackbodyid": 1, "distance": 3.0, "lookat": np.array([0.0, 0.0, 0.8]),
                 "elevation": -5.0, "azimuth": 90.0},
+            **kwargs,
         )  # fmt: skip
-        self.metadata["render_fps"] = int(np.round(1.0 / self.dt))
-        self._setup_indices(push_body)
+        self._setup_indices(push_body or self.DEFAULT_PUSH_BODY)
         nobs = self.model.nq + self.model.nv + 4 + 2 * len(self._sole_geoms)
         self.observation_space = spaces.Box(-np.inf, np.inf, (nobs,), np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), np.float32)
@@ -191,18 +185,27 @@ class StandingEnv(MujocoEnv, EzPickle):
         self._sole_geoms = np.array([m.geom(g).id for g in self._sole_names])
         self._sole_sites = [m.site(SOLE_SITES[g]).id for g in self._sole_names]
         self._sole_slot = {int(g): i for i, g in enumerate(self._sole_geoms)}
-        self._sole_slot_by_name = {n: i for i, n in enumerate(self._sole_names)}
+        slot_by_name = {n: i for i, n in enumerate(self._sole_names)}
+        self._point_slots = tuple(slot_by_name.get(n) for n in SOLE_POINTS)  # heel, ball, toe
         self._foot_bodies = foot_bodies(m)
         self._wrench = np.zeros(6)
         self._torque_lo = -m.actuator_ctrlrange[:, 0]
         self._torque_hi = m.actuator_ctrlrange[:, 1]
-        joint_names = [m.joint(m.actuator_trnid[i, 0]).name for i in range(m.nu)]
-        self._joint_qpos = np.array([m.joint(j).qposadr[0] for j in joint_names])
+        joints = m.actuator_trnid[:, 0]
+        self._joint_qpos = m.jnt_qposadr[joints].copy()
+        self._joint_dofs = m.jnt_dofadr[joints].copy()
+        limited = m.jnt_limited[joints].astype(bool)[:, None]
+        unlimited = np.array([-np.inf, np.inf])
+        self._joint_range = np.where(limited, m.jnt_range[joints], unlimited).T.copy()
         self.obs_slices = self._obs_slices()
         self.mass = float(m.body_subtreemass[self._root])
         self.gravity = float(-m.opt.gravity[2])
-        self.home_com = self._home_com_of_model()
+        self.home_com = home_com(m)
         self._jac = np.zeros((3, m.nv))
+        self._kick_axis = np.zeros(m.nv)
+        self._kick_axis[m.joint(self.LEAN_JOINT).dofadr[0]] = 1.0
+        self._step_count = 0
+        self._kick = None
 
     def _obs_slices(self) -> dict[str, slice]:
         nq, nv = self.model.nq, self.model.nv
@@ -215,66 +218,72 @@ class StandingEnv(MujocoEnv, EzPickle):
             "contact": slice(n + 4, n + 4 + 2 * len(self._sole_geoms)),
         }
 
+    @property
+    def torque_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lo, hi)``: the actuators' torque range (N m, ``lo <= 0 <= hi``), in action order."""
+        ctrlrange = self.model.actuator_ctrlrange
+        return ctrlrange[:, 0].copy(), ctrlrange[:, 1].copy()
+
     # --- the Gymnasium API ----------------------------------------------------------------------
     def step(self, action):
         action = validate_action(action, self.action_space.shape)
         clipped = np.clip(action, -1.0, 1.0)
         torque = np.where(clipped >= 0, clipped * self._torque_hi, clipped * self._torque_lo)
         self._simulate(torque)
-        state = self._measure()
+        state = self.measure()
         reward, terms = self._reward(state, clipped)
-        termination = self._termination(state)
+        termination = self.termination(state)
         info = self._info(state, terms, termination)
         if self.render_mode == "human":
             self.render()
         return self._obs(state), reward, termination is not None, False, info
 
-    def reset_model(self):
-        noise = self._reset_noise_scale
-        joints = {
-            self.model.joint(self.model.actuator_trnid[i, 0]).name: v
-            for i, v in enumerate(self.np_random.uniform(-noise, noise, self.model.nu))
-        }
-        if self._lean_range is not None and self.LEAN_JOINT not in self._reset_joints:
-            joints[self.LEAN_JOINT] = joints.get(self.LEAN_JOINT, 0.0) + float(
-                self.np_random.uniform(*self._lean_range)
-            )
-        joints = self._clip_to_range({**joints, **self._reset_joints})
-        self._pose(self.data, joints)
-        self.data.qvel[self._joint_dofs()] += self.np_random.uniform(
-            -noise, noise, len(self._joint_dofs())
-        )
-        mujoco.mj_forward(self.model, self.data)
-        return self._obs(self._measure())
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        options = check_options(options, RESET_OPTIONS)
-        pushes = options.get("push", [])
-        pushes = [pushes] if isinstance(pushes, dict) else list(pushes)
-        self._pulses = [ForcePulse.from_dict(p) for p in pushes]
+    def _read_options(self, options: dict) -> None:
         kick = dict(options.get("kick") or {})
         if kick and (set(kick) - {"dv", "onset"} or "dv" not in kick):
             raise ValueError(f"kick needs {{'dv': m/s[, 'onset': s]}}, got {kick}")
         self._kick = (float(kick["dv"]), float(kick.get("onset", 0.0))) if kick else None
         if self._kick and not (np.isfinite(self._kick).all() and self._kick[1] >= 0):
             raise ValueError(f"kick dv and onset must be finite, onset >= 0, got {kick}")
-        self._reset_joints = dict(options.get("joints") or {})
-        exact = bool(self._pulses or self._kick)
-        self._schedule_random = (
-            bool(options.get("random_pushes", self._random_pushes)) and not exact
+        if self._kick:
+            self._random_episode = False
+        self._reset_joints = self._joint_option(options.get("joints") or {})
+
+    def _joint_option(self, joints: dict) -> list[tuple[int, float]]:
+        """The ``joints`` reset option as (qpos address, angle clipped to the joint's range)."""
+        m, out = self.model, []
+        for name, value in dict(joints).items():
+            if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name) < 0:
+                raise ValueError(f"unknown joint {name!r} in reset option 'joints'")
+            if name in ROOT_JOINTS:
+                raise ValueError(f"reset option 'joints': {name!r} is the foot, kept flat at home")
+            j = m.joint(name)
+            value = float(np.clip(value, *j.range)) if m.jnt_limited[j.id] else float(value)
+            out.append((int(j.qposadr[0]), value))
+        return out
+
+    def reset_model(self):
+        """Home posture plus noise, clipped to the joint ranges (``mj_resetData`` has put
+        ``qpos0`` and zero velocities), then the episode's random pushes, the home places of the
+        sole points and a kick due at t = 0."""
+        noise, rng, d = self._reset_noise_scale, self.np_random, self.data
+        lo, hi = self._joint_range
+        d.qpos[self._joint_qpos] = np.minimum(
+            np.maximum(rng.uniform(-noise, noise, lo.size), lo), hi
         )
+        for address, value in self._reset_joints:
+            d.qpos[address] = value
+        d.qvel[self._joint_dofs] = rng.uniform(-noise, noise, lo.size)
+        mujoco.mj_forward(self.model, d)
         self._step_count = 0
-        self.data.xfrc_applied[:] = 0.0
-        obs, info = super().reset(seed=seed)
-        if self._schedule_random:
-            self._pulses = [self._random_pulse(after=0.0)]
-        self._home_sites = self.data.site_xpos[self._sole_sites, 0].copy()
-        self._apply_kick_if_due(self.data.time)
-        state = self._measure()
-        return self._obs(state), self._info(state, {}, None)
+        self._draw_random_pushes()
+        self._home_sites = d.site_xpos[self._sole_sites, 0].copy()
+        self._apply_kick_if_due(d.time)
+        self._reset_state = self.measure()
+        return self._obs(self._reset_state)
 
     def _get_reset_info(self):
-        return {}
+        return self._info(self._reset_state, {}, None)
 
     # --- simulation -----------------------------------------------------------------------------
     def _simulate(self, torque: np.ndarray) -> None:
@@ -292,37 +301,27 @@ class StandingEnv(MujocoEnv, EzPickle):
             for k in range(self.frame_skip):
                 t = (start + k) * dt
                 self._apply_kick_if_due(t)
-                self.data.xfrc_applied[self._push_body, 0] = sum(
-                    p.force_at(t) for p in self._pulses
-                )
+                self.data.xfrc_applied[self._push_body, 0] = self.push_force(t)
                 mujoco.mj_step(self.model, self.data)
         self._step_count += self.frame_skip
-        if self._schedule_random and self._pulses[-1].end <= self._step_count * dt:
-            self._pulses.append(self._random_pulse(after=self._pulses[-1].end))
+        self._extend_random_pushes(self._step_count * dt)
         mujoco.mj_forward(self.model, self.data)
-
-    def _random_pulse(self, after: float) -> ForcePulse:
-        (mag_lo, mag_hi), (dur_lo, dur_hi), (gap_lo, gap_hi) = self._push_ranges
-        rng = self.np_random
-        return ForcePulse(
-            magnitude=float(rng.uniform(mag_lo, mag_hi)),
-            direction=float(rng.choice([-1.0, 1.0])),
-            duration=float(rng.uniform(dur_lo, dur_hi)),
-            onset=after + float(rng.uniform(gap_lo, gap_hi)),
-        )
 
     def _apply_kick_if_due(self, t: float) -> None:
         if self._kick is None or t + 1e-9 < self._kick[1]:
             return
         mujoco.mj_forward(self.model, self.data)
-        direction = self._kick_direction()
+        axis = self._kick_axis
         mujoco.mj_jacSubtreeCom(self.model, self.data, self._jac, self._root)
-        self.data.qvel[:] += direction * (self._kick[0] / float(self._jac[0] @ direction))
+        self.data.qvel[:] += axis * (self._kick[0] / float(self._jac[0] @ axis))
         self._kick = None
         mujoco.mj_forward(self.model, self.data)
 
     # --- measurements ---------------------------------------------------------------------------
-    def _measure(self) -> dict:
+    def measure(self) -> dict:
+        """The state of the current ``data`` (after ``mj_forward``): ``com``, ``com_vel`` (x, z),
+        ``sole_force`` (x, z per sole point), ``in_contact``, ``other_contact``, ``cop``, ``grf``
+        (the ground reaction) and the contact ``mode``."""
         m, d = self.model, self.data
         mujoco.mj_subtreeVel(m, d)
         sole_force = np.zeros((len(self._sole_geoms), 2))
@@ -330,8 +329,9 @@ class StandingEnv(MujocoEnv, EzPickle):
         other_contact = False
         cop_num = 0.0
         wrench = self._wrench
-        for i in range(d.ncon):
-            g0, g1 = d.contact.geom[i]
+        contact = d.contact
+        geoms, frames, positions = contact.geom.tolist(), contact.frame, contact.pos
+        for i, (g0, g1) in enumerate(geoms):
             if self._floor not in (g0, g1):
                 continue
             geom = g1 if g0 == self._floor else g0
@@ -341,25 +341,25 @@ class StandingEnv(MujocoEnv, EzPickle):
                 continue
             mujoco.mj_contactForce(m, d, i, wrench)
             # world frame; the force acts on geom[1], so flip it when the sole is geom[0]
-            force = d.contact.frame[i].reshape(3, 3).T @ wrench[:3]
+            force = frames[i].reshape(3, 3).T @ wrench[:3]
             if g0 == geom:
                 force = -force
-            sole_force[slot] += force[[0, 2]]
+            sole_force[slot] += force[::2]
             in_contact[slot] |= force[2] > 0
-            cop_num += d.contact.pos[i][0] * force[2]
+            cop_num += positions[i, 0] * force[2]
         fz = sole_force[:, 1].sum()
         theta_foot, theta_toe = foot_angles(m, d, self._foot_bodies)
         # Two sole points on the ground make their link flat: what is left of its angle is the
         # soft contacts' sub-millimetre penetration, not a rotation (it would read as mode 3).
-        heel, ball, toe = (self._sole_slot_by_name.get(n) for n in SOLE_POINTS)
+        heel, ball, toe = self._point_slots
         if ball is not None and in_contact[ball]:
             if heel is not None and in_contact[heel]:
                 theta_foot = 0.0
             if toe is not None and in_contact[toe]:
                 theta_toe = 0.0
         return {
-            "com": d.subtree_com[self._root][[0, 2]].copy(),
-            "com_vel": d.subtree_linvel[self._root][[0, 2]].copy(),
+            "com": d.subtree_com[self._root, ::2].copy(),
+            "com_vel": d.subtree_linvel[self._root, ::2].copy(),
             "sole_force": sole_force,
             "in_contact": in_contact,
             "other_contact": other_contact,
@@ -385,7 +385,9 @@ class StandingEnv(MujocoEnv, EzPickle):
         }
         return sum(terms.values()), terms
 
-    def _termination(self, state: dict) -> str | None:
+    def termination(self, state: dict) -> str | None:
+        """Why the episode ends in ``state`` (from :meth:`measure`): a fall or a stance change
+        (sole slip is measured from the places of the last reset); None if it goes on."""
         if state["other_contact"]:
             return "fall: a body other than the foot touched the ground"
         if state["com"][1] < self._fall_height:
@@ -401,7 +403,6 @@ class StandingEnv(MujocoEnv, EzPickle):
 
     def _info(self, state: dict, terms: dict, termination: str | None) -> dict:
         t = self._step_count * self.model.opt.timestep
-        force = sum(p.force_at(t - self.model.opt.timestep) for p in self._pulses)
         return {
             "time": t,
             "com": state["com"],
@@ -409,43 +410,10 @@ class StandingEnv(MujocoEnv, EzPickle):
             "cop": state["cop"],
             "contact_mode": state["mode"],
             "ground_reaction": state["grf"],
-            "push_force": force,
-            "push_active": force != 0.0,
+            **self._push_info(self.push_force(t - self.model.opt.timestep)),
             "termination": termination,
             **terms,
         }
-
-    # --- postures -------------------------------------------------------------------------------
-    def _home_com_of_model(self) -> np.ndarray:
-        """COM (x, z) of the home posture."""
-        data = mujoco.MjData(self.model)
-        self._pose(data, {})
-        return data.subtree_com[self._root][[0, 2]].copy()
-
-    def _pose(self, data: mujoco.MjData, joints: dict[str, float]) -> None:
-        """Put ``data`` in the posture with these joint angles, foot flat at home."""
-        stand(self.model, data, joints)
-
-    def _clip_to_range(self, joints: dict[str, float]) -> dict[str, float]:
-        out = {}
-        for name, value in joints.items():
-            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name) < 0:
-                raise ValueError(f"unknown joint {name!r} in reset option 'joints'")
-            j = self.model.joint(name)
-            limited = bool(self.model.jnt_limited[j.id])
-            out[name] = float(np.clip(value, *j.range)) if limited else float(value)
-        return out
-
-    def _joint_dofs(self) -> np.ndarray:
-        m = self.model
-        return np.array([m.jnt_dofadr[m.actuator_trnid[i, 0]] for i in range(m.nu)])
-
-    def _kick_direction(self) -> np.ndarray:
-        """qvel direction of a rigid rotation of the body above the ankle about the ankle: the
-        ankle joint alone (the tree is rooted at the foot)."""
-        u = np.zeros(self.model.nv)
-        u[self.model.joint("ankle").dofadr[0]] = 1.0
-        return u
 
 
 def _sq(vector: np.ndarray) -> float:
@@ -509,14 +477,7 @@ class LIPStandEnv(StandingEnv):
         self.mu = custom_numeric(self.model, "friction_mu")
         super()._setup_indices(push_body)
 
-    def _pose(self, data: mujoco.MjData, joints: dict[str, float]) -> None:
-        data.qpos[:] = self.model.qpos0
-        data.qvel[:] = 0.0
-        for name, value in joints.items():
-            data.qpos[self.model.joint(name).qposadr[0]] = value
-        mujoco.mj_forward(self.model, data)
-
-    def _measure(self) -> dict:
+    def measure(self) -> dict:
         m, d = self.model, self.data
         mujoco.mj_subtreeVel(m, d)
         heel, toe = self.data.site_xpos[self._sole_sites, 0]
@@ -535,7 +496,7 @@ class LIPStandEnv(StandingEnv):
             "mode": 1,
         }
 
-    def _termination(self, state: dict) -> str | None:
+    def termination(self, state: dict) -> str | None:
         heel, toe = self.data.site_xpos[self._sole_sites, 0]
         if not heel <= state["cop"] <= toe:
             return "stance change: the COP left the foot (it tips)"
@@ -543,11 +504,6 @@ class LIPStandEnv(StandingEnv):
         if abs(fx) > self.mu * fz:
             return "stance change: friction exceeded (the foot slides)"
         return None
-
-    def _kick_direction(self) -> np.ndarray:
-        u = np.zeros(self.model.nv)
-        u[self.model.joint("lip_x").dofadr[0]] = 1.0
-        return u
 
 
 for _cls in (SegmentedFootStandEnv, FlatFootStandEnv, LIPStandEnv):

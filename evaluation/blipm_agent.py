@@ -2,7 +2,7 @@
 
 :class:`BLIPMPolicy` is a picklable recipe (it travels to the sweep's worker processes): called
 with an env it returns ``action = policy(obs)`` for one run. ``agent`` is ``controller`` (the
-:class:`~bobgym.training.blipm_controller.ReactiveBalanceController`, a fresh one per run),
+:class:`~bobgym.envs.blipm.controller.ReactiveBalanceController`, a fresh one per run),
 ``pretrained`` (the agent shipped for ``env_id`` in ``training/pretrained/``) or a run directory
 / model zip (see :func:`bobgym.training.agents.load_policy`; SB3 files are pickles: load only
 files you trust). A trained agent acts deterministically on observations normalised with its
@@ -17,7 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
-BLIPM_ENVS = ("BLIPMStand-v0", "BLIPMWalk-v0")
+from bobgym import catalogue
+
+BLIPM_ENVS = catalogue.env_ids(family=catalogue.BLIPM)
 CONTROLLER = "controller"
 DEFAULT_FRAME_SKIP = 10  # BLIPMWalkEnv's default: the rate the shipped agents were trained at
 

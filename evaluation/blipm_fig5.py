@@ -9,7 +9,7 @@
 * :func:`max_walking_push` and :func:`compare`: the largest 100 ms push survived while walking
   at 1.25 m/s, and the standing / walking push limits of several policies side by side.
 
-The push experiments take a ``policy`` (:class:`bobgym.training.blipm_agent.BLIPMPolicy`): the
+The push experiments take a ``policy`` (:class:`bobgym.evaluation.blipm_agent.BLIPMPolicy`): the
 reactive controller (the default, at the physics rate, ``frame_skip=1``, 1 kHz) or a trained
 agent (deterministic actions at its training rate), with the same pushes, onsets and recovery
 rules. Starting states are exact (noise-free), so every number is deterministic.
@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +27,8 @@ from bobgym.envs.base import ForcePulse
 from bobgym.envs.blipm import BLIPMStandEnv, BLIPMWalkEnv
 from bobgym.envs.blipm.controller import ReactiveBalanceController
 from bobgym.evaluation.blipm_agent import BLIPMPolicy
+from bobgym.evaluation.scoring import grid_then_bisect
+from bobgym.parallel import map_tasks
 
 CONTROLLER = BLIPMPolicy()
 #: the walking push protocol (:func:`survives_walking_push`): v* m/s, push onset s, run length s
@@ -35,6 +36,7 @@ PUSH_DURATION = 0.1  # s, every push experiment's pulse
 WALKING_PUSH_SPEED = 1.25
 WALKING_PUSH_ONSET = 3.0
 WALKING_PUSH_RUN = 10.0
+MAX_TARGET_SPEED = 2.5  # m/s, the walking experiments' largest v* (BLIPMWalkEnv's default range)
 
 #: Fig. 5A: (time s, v* m/s) and (onset s, % body weight, duration s)
 SCENARIO_SPEEDS = ((1.5, 0.0), (9.0, 1.5))
@@ -89,7 +91,7 @@ def _row(info: dict) -> tuple:
         info["v"],
         info["target_speed"],
         float(info["phase"] == "double"),
-        info["external_force"],
+        info["push_force"],
     )
 
 
@@ -146,7 +148,7 @@ def scenario(swing_torque_limit: float | None = None) -> dict:
     options = {
         "target_speed": SCENARIO_START_SPEED,
         "speed_schedule": SCENARIO_SPEEDS,
-        "pushes": pushes,
+        "push": pushes,
         "initial_state": {
             "phase": "single",
             "x": 0.0,
@@ -216,25 +218,6 @@ def plot_scenario(result: dict, path: str) -> None:
 
 
 # --- Fig. 5B / 5C ---------------------------------------------------------------------------
-def _bisect(survives: Callable[[float], bool], low: float, high: float, tol: float) -> float:
-    """Largest value in [low, high] (to ``tol``) for which ``survives`` holds, assuming it holds
-    below a threshold; ``low`` must survive (returned as is if ``high`` survives too)."""
-    if survives(high):
-        return high
-    return _refine(survives, low, high, tol)
-
-
-def _refine(survives: Callable[[float], bool], low: float, high: float, tol: float) -> float:
-    """Bisect between a surviving ``low`` and a failing ``high`` to ``tol``; the last survivor."""
-    while high - low > tol:
-        mid = 0.5 * (low + high)
-        if survives(mid):
-            low = mid
-        else:
-            high = mid
-    return low
-
-
 def _run(env, policy: BLIPMPolicy | None, duration: float, options: dict) -> Trajectory:
     controller = None if policy is None or policy.is_controller else policy(env)
     return run_controlled(env, duration, options, controller=controller)
@@ -262,7 +245,7 @@ def survives_standing_push(
     )
     half = stance_length / 2
     options = {
-        "pushes": [pulse_bw(env.params, percent_bw, duration, onset)],
+        "push": [pulse_bw(env.params, percent_bw, duration, onset)],
         "initial_state": {"phase": "double", "x": 0.0, "v": 0.0, "feet": (-half, half)},
     }
     traj = _run(env, policy, onset + duration + horizon, options)
@@ -310,7 +293,7 @@ def walking_speed(
     )
     options = {
         "target_speed": target_speed,
-        "pushes": list(pushes),
+        "push": list(pushes),
         "constant_force": constant_force,
         "initial_state": {
             "phase": "single",
@@ -352,21 +335,9 @@ def survives_walking_push(
     )
 
 
-def _grid_then_bisect(
-    survives: Callable[[float], bool], step: float, high: float, tol: float
-) -> float:
-    """Largest value ``p`` in [0, high] such that ``survives`` holds at every grid point
-    ``step, 2 step, ...`` below ``p`` and at ``p`` itself: scan the grid upward to the first
-    failing point, then bisect (to ``tol``) between it and the last surviving one. Unlike a
-    bisection over the whole range this never reports a threshold above a failing grid point,
-    which matters because survival is not monotone in the push size."""
-    grid = np.arange(step, high + 0.5 * step, step)
-    low = 0.0
-    for point in grid:
-        if not survives(float(point)):
-            return _refine(survives, low, float(point), tol)
-        low = float(point)
-    return low
+def _grid(step: float, high: float) -> list[float]:
+    """``step, 2 step, ...`` up to ``high``: the push grid of :func:`grid_then_bisect`."""
+    return [float(p) for p in np.arange(step, high + 0.5 * step, step)]
 
 
 def max_standing_push(
@@ -378,11 +349,10 @@ def max_standing_push(
     policy: BLIPMPolicy | None = None,
 ) -> float:
     """Largest 100 ms standing push (% bw) survived in ``direction`` (+1/-1) with every smaller
-    grid push (``step`` % bw) survived too (:func:`_grid_then_bisect`)."""
-    return _grid_then_bisect(
+    grid push (``step`` % bw) survived too (:func:`grid_then_bisect`)."""
+    return grid_then_bisect(
         lambda bw: survives_standing_push(direction * bw, swing_torque_limit, policy=policy),
-        step,
-        high,
+        _grid(step, high),
         tol,
     )
 
@@ -401,12 +371,11 @@ def max_walking_push(
     the model does not even walk unpushed."""
     if not survives_walking_push(0.0, swing_torque_limit, target_speed, policy=policy):
         return 0.0
-    return _grid_then_bisect(
+    return grid_then_bisect(
         lambda bw: survives_walking_push(
             direction * bw, swing_torque_limit, target_speed, policy=policy
         ),
-        step,
-        high,
+        _grid(step, high),
         tol,
     )
 
@@ -418,7 +387,22 @@ def max_steady_speed(
     policy: BLIPMPolicy | None = None,
 ) -> float:
     """Largest target speed (m/s) walked steadily (see :func:`walks_steadily`), by bisection."""
-    return _bisect(lambda v: walks_steadily(v, swing_torque_limit, policy=policy), 0.05, high, tol)
+    return grid_then_bisect(
+        lambda v: walks_steadily(v, swing_torque_limit, policy=policy), [high], tol, low=0.05
+    )
+
+
+def _check_positive(**values: float) -> None:
+    for name, value in values.items():
+        if not value > 0:
+            raise ValueError(f"{name} must be positive, got {value}")
+
+
+def _check_speed(target_speed: float) -> None:
+    if not 0 < target_speed <= MAX_TARGET_SPEED:
+        raise ValueError(
+            f"target_speed must lie in (0, {MAX_TARGET_SPEED}] m/s, got {target_speed}"
+        )
 
 
 def _sweep_row(args: tuple) -> dict:
@@ -433,28 +417,6 @@ def _sweep_row(args: tuple) -> dict:
         ),
         "max_steady_speed": max_steady_speed(tau, tol=speed_tol, policy=policy),
     }
-
-
-def _map(function, items: Sequence, workers: int, progress: bool, label: str) -> list:
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(items), desc=label, unit="run")
-    results: list = []
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for result in pool.map(function, items):
-                results.append(result)
-                if progress:
-                    bar.update()
-    else:
-        for item in items:
-            results.append(function(item))
-            if progress:
-                bar.update()
-    if progress:
-        bar.close()
-    return results
 
 
 def push_sweep(
@@ -473,8 +435,9 @@ def push_sweep(
     items = [(float(t), push_step, push_tol, speed_tol, policy) for t in torque_limits]
     for tau, *_ in items:
         if not math.isfinite(tau) or tau <= 0:
-            raise ValueError(f"torque limits must be positive, got {tau}")
-    return _map(_sweep_row, items, workers, progress, "push sweep")
+            raise ValueError(f"torque_limits must be positive, got {tau}")
+    _check_positive(push_step=push_step, push_tol=push_tol, speed_tol=speed_tol)
+    return map_tasks(_sweep_row, items, workers, progress="push sweep" if progress else None)
 
 
 def _compare_item(args: tuple) -> float | None:
@@ -501,6 +464,8 @@ def compare(
     and backward (:func:`max_standing_push`), the largest 100 ms push survived forward and
     backward while walking at ``target_speed`` (:func:`max_walking_push`), both in % bw and N s,
     and the mean speed of an unpushed 10 s walk (last 4 s; None after a fall)."""
+    _check_speed(target_speed)
+    _check_positive(push_step=push_step, push_tol=push_tol)
     env = BLIPMWalkEnv(frame_skip=1, random_pushes=False, swing_torque_limit=swing_torque_limit)
     weight, tau = env.params.weight, env.params.swing_torque_limit
     env.close()
@@ -516,7 +481,9 @@ def compare(
         for policy in policies
         for kind, direction, _ in jobs
     ]
-    values = _map(_compare_item, items, workers, progress, "push comparison")
+    values = map_tasks(
+        _compare_item, items, workers, progress="push comparison" if progress else None
+    )
     rows = []
     for k, policy in enumerate(policies):
         row = {"agent": policy.label, "frame_skip": policy.frame_skip, "tau_max": tau}
@@ -549,8 +516,8 @@ def survives_constant_force(
 
 def _force_limit(args: tuple[float, float, float]) -> float:
     direction, target_speed, tol = args
-    return direction * _bisect(
-        lambda bw: survives_constant_force(direction * bw, target_speed), 0.0, 100.0, tol
+    return direction * grid_then_bisect(
+        lambda bw: survives_constant_force(direction * bw, target_speed), [100.0], tol
     )
 
 
@@ -559,12 +526,13 @@ def constant_force_limits(
 ) -> dict:
     """Fig. 5C: the largest constant push (+) and pull (-), % bw, compensated while walking at
     ``target_speed``."""
-    push, pull = _map(
+    _check_speed(target_speed)
+    _check_positive(tol=tol)
+    push, pull = map_tasks(
         _force_limit,
         [(1.0, target_speed, tol), (-1.0, target_speed, tol)],
         workers,
-        progress,
-        "constant force",
+        progress="constant force" if progress else None,
     )
     return {"target_speed": target_speed, "max_push_bw": push, "max_pull_bw": pull}
 

@@ -9,8 +9,7 @@ import numpy as np
 
 import bobgym  # noqa: F401  (registers the envs)
 from bobgym.envs.baseline import StandingController
-
-REST_SPEED = 0.02  # m/s: COM speed under which the model counts as at rest
+from bobgym.envs.rest import RestRule, RestTracker
 
 
 def push_recovery_demo(
@@ -23,6 +22,9 @@ def push_recovery_demo(
     seed: int = 0,
 ) -> dict:
     """Run the baseline controller through one push; write frames, a GIF and a plot to ``out``."""
+    for name, value in (("seconds", seconds), ("fps", fps)):
+        if not value > 0:
+            raise ValueError(f"{name} must be positive, got {value}")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -34,6 +36,7 @@ def push_recovery_demo(
     controller = StandingController(env)
     obs, info = env.reset(seed=seed, options={"push": push})
     dt = env.unwrapped.dt
+    rest = RestTracker(RestRule(), dt, info["com"][1])
     every = max(1, int(round(1.0 / (fps * dt))))
     frames, log = [], []
     termination = None
@@ -41,6 +44,7 @@ def push_recovery_demo(
         obs, _, terminated, truncated, info = env.step(controller(obs))
         log.append((info["time"], *info["com"], *info["com_vel"], info["cop"], info["push_force"],
                     info["contact_mode"]))  # fmt: skip
+        rest.update(info["com"], info["com_vel"])
         if video and step % every == 0:
             frames.append(env.render())
         if terminated or truncated:
@@ -73,7 +77,7 @@ def push_recovery_demo(
     plot = out / "com_cop.png"
     fig.savefig(plot, dpi=120)
     plt.close(fig)
-    recovered = termination is None and abs(xd[-1]) < REST_SPEED
+    recovered = termination is None and rest.at_rest
     return {
         "env": env_id,
         "recovered": bool(recovered),

@@ -4,15 +4,17 @@ Each ``ok`` point starts the MuJoCo model in its optimal trajectory's initial po
 generalised velocities scaled by ``scale``, and is driven to rest in two steps:
 
 1. **Plan.** The labeler's own NLP re-plans a recovery from exactly that state
-   (:meth:`~bobgym.labelers.transcription.Transcription.solve_from`) with robustness margins: the
-   first of :data:`MARGINS` (COP inside its limits by ``cop`` m, normal force above ``fz`` m g,
-   friction ``friction`` m g inside the cone) that is feasible. A state with no plan at any
-   margin, not even zero, is tracked along the BoB optimum itself (its extreme trajectory).
-2. **Track.** :class:`~bobgym.training.tracking.StanceTracker`: rigid-contact inverse dynamics
+   (:meth:`~bobgym.labelers.ocp.transcription.Transcription.solve_from`) with robustness
+   margins: the first of :data:`MARGINS` (COP inside its limits by ``cop`` m, normal force
+   above ``fz`` m g, friction ``friction`` m g inside the cone) that is feasible. A state with
+   no plan at any margin, not even zero, is tracked along the BoB optimum itself (its extreme
+   trajectory).
+2. **Track.** :class:`~bobgym.evaluation.tracking.StanceTracker`: rigid-contact inverse dynamics
    with the COP, normal force and friction kept inside their limits, every physics step (2 ms).
 
-The simulation runs inside the standing env (``FlatFootStand-v0`` / ``SegmentedFootStand-v0``):
-its model and data, and after every physics step its own ``_measure`` and ``_termination``, so a
+The simulation runs inside the model's benchmark env (``catalogue.benchmark_env``, e.g.
+``FlatFootStand-v0``):
+its model and data, and after every physics step its own ``measure`` and ``termination``, so a
 fall or a stance change ends the replay exactly as it ends an episode. Recovered: no termination
 during the 3 s plan and a ``HOLD_S`` hold of its last sample, and upright rest at the end by the
 rule that ``bobgym evaluate`` uses (:class:`bobgym.envs.rest.RestRule`).
@@ -24,8 +26,6 @@ posture recovers from a faster state).
 
 from __future__ import annotations
 
-import multiprocessing as mp
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,14 +33,17 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from bobgym import catalogue
 from bobgym.envs.rest import RestRule, RestTracker
 from bobgym.evaluation.tracking import StanceTracker
-from bobgym.labelers.bob import TRANSCRIPTION, make_problem
+from bobgym.labelers.bob import make_problem, transcription_options
 from bobgym.labelers.model.stance import ROOT
 from bobgym.labelers.ocp.transcription import Transcription, knot_times, spline
 from bobgym.labelers.trajectory import load_points
+from bobgym.parallel import map_tasks
 
-ENV_IDS = {"flat": "bobgym:FlatFootStand-v0", "segmented": "bobgym:SegmentedFootStand-v0"}
+#: the models replayed: the whole-body ones with a BoB (each in its benchmark env)
+MODELS = catalogue.model_names(family=catalogue.WHOLE_BODY, bob=True)
 #: robustness margins of the re-plan, most robust first: (cop m, fz / m g, friction / m g)
 MARGINS = ((0.02, 0.3, 0.05), (0.01, 0.2, 0.05), (0.005, 0.1, 0.03), (0.0, 0.0, 0.0))
 PRELOAD = 1e-5  # m: the optimal state has the sole exactly on the ground, where MuJoCo finds no
@@ -71,10 +74,12 @@ class Replayer:
     """Re-plans and replays recoveries of one whole-body model in its standing env."""
 
     def __init__(self, model: str, render: bool = False) -> None:
-        if model not in ENV_IDS:
-            raise ValueError(f"replay needs a whole-body model (flat, segmented), not {model!r}")
+        if model not in MODELS:
+            raise ValueError(
+                f"replay needs a whole-body model ({', '.join(MODELS)}), not {model!r}"
+            )
         self.env = gym.make(
-            ENV_IDS[model],
+            f"bobgym:{catalogue.benchmark_env(model)}",
             reset_noise_scale=0.0,
             random_pushes=False,
             render_mode="rgb_array" if render else None,
@@ -83,7 +88,7 @@ class Replayer:
         self.planners = [
             Transcription(
                 make_problem(model, cop_margin=c, fz_min=f, friction_margin=mu),
-                **TRANSCRIPTION[model],
+                **transcription_options(model),
             )
             for c, f, mu in MARGINS
         ]
@@ -106,7 +111,7 @@ class Replayer:
     def replay(self, row: dict, w: np.ndarray, scale: float, frames: list | None = None) -> Outcome:
         """Replay the BoB point (dataset ``row``, decision vector ``w``) at velocity ``scale``."""
         if not scale > 0:
-            raise ValueError(f"velocity scale must be > 0, got {scale}")
+            raise ValueError(f"scale must be > 0, got {scale}")
         nv = self.problem.nv
         w = np.asarray(w, dtype=float)
         w_ref, margins = self.plan(w, scale)
@@ -120,7 +125,7 @@ class Replayer:
         dt = m.opt.timestep
         steps = int(round((t_ref[-1] + HOLD_S) / dt))
         frame_every = max(1, int(round(FRAME_S / dt)))
-        rest = RestTracker(RestRule(), dt, sim._measure()["com"][1])
+        rest = RestTracker(RestRule(), dt, sim.measure()["com"][1])
 
         def outcome(reason: str | None) -> Outcome:
             return Outcome(row["x"], row["direction"], scale, reason, margins)
@@ -129,8 +134,8 @@ class Replayer:
             d.ctrl[:] = self.tracker.control(d, reference(t_ref, ref, k * dt))
             mujoco.mj_step(m, d)
             mujoco.mj_forward(m, d)
-            state = sim._measure()
-            termination = sim._termination(state)
+            state = sim.measure()
+            termination = sim.termination(state)
             if frames is not None and k % frame_every == 0:
                 frames.append(sim.render())
             if termination is not None:
@@ -161,16 +166,14 @@ def summary(outcomes: list[Outcome]) -> dict:
     return {"n": n, "recovered": recovered, "recovered_fraction": recovered / n, "planned": planned}
 
 
-_REPLAYER: Replayer | None = None
+def _replay_job(replayer: Replayer, job: tuple[dict, np.ndarray, float]) -> Outcome:
+    return replayer.replay(*job)
 
 
-def _init_worker(model: str) -> None:
-    global _REPLAYER
-    _REPLAYER = Replayer(model)
-
-
-def _replay_job(job: tuple[dict, np.ndarray, float]) -> Outcome:
-    return _REPLAYER.replay(*job)
+def check_shrink(shrink: float) -> None:
+    """A ValueError unless the velocity scale ``shrink`` is > 0."""
+    if not shrink > 0:
+        raise ValueError(f"shrink must be > 0, got {shrink}")
 
 
 def replay_dataset(
@@ -186,21 +189,12 @@ def replay_dataset(
     With ``video``, the first ``n_videos`` points (at ``shrink``) are also written there as GIFs.
     ``workers`` processes share the replays (CasADi's IPOPT must not run in threads).
     """
-    if not shrink > 0:
-        raise ValueError(f"--shrink must be > 0, got {shrink}")
-    if workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {workers}")
+    check_shrink(shrink)
     points = load_points(Path(path), model)
     if not points:
         raise ValueError(f"{path}: no ok points to replay")
     jobs = [(row, w, s) for s in (shrink, OUTSIDE_SCALE) for row, w in points]
-    if workers == 1:
-        replayer = Replayer(model)
-        outcomes = [replayer.replay(*job) for job in jobs]
-    else:
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(workers, ctx, _init_worker, (model,)) as pool:
-            outcomes = list(pool.map(_replay_job, jobs))
+    outcomes = map_tasks(_replay_job, jobs, workers, Replayer, (model,))
     inside, outside = outcomes[: len(points)], outcomes[len(points) :]
     result = {
         **summary(inside),

@@ -30,21 +30,16 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from bobgym import catalogue
 from bobgym.envs.rest import RestRule, RestTracker
+from bobgym.parallel import map_tasks
 
-#: env id -> (BoB model, search bracket of the env's lean coordinate ``LEAN_JOINT``, its unit)
-BENCHMARKS: dict[str, tuple[str, tuple[float, float]]] = {
-    "SegmentedFootStand-v0": ("segmented", (-0.3, 0.3)),
-    "FlatFootStand-v0": ("flat", (-0.3, 0.3)),
-    "LIPStand-v0": ("lip", (-0.5, 0.5)),
-}
 SCORE_KEYS = ("env", "agent", "coverage", "excess", "n_inside", "n_outside", "n_unlabeled",
               "max_impulse_forward_Ns", "max_impulse_backward_Ns")  # fmt: skip
 
@@ -90,7 +85,8 @@ class Region:
             object.__setattr__(self, "upper", (self.x, self.v_max))
 
     @classmethod
-    def from_boundary(cls, boundary, closed: tuple[float, float] | None = None) -> Region:  # noqa: ANN001 - labelers.indicators.Boundary
+    def from_boundary(cls, boundary, closed: tuple[float, float] | None = None) -> Region:
+        """The region of a :class:`bobgym.labelers.analysis.indicators.Boundary`."""
         both = np.isfinite(boundary.v_min) & np.isfinite(boundary.v_max)
         if not both.any():
             raise ValueError("the BoB has no sample with both velocity extremes")
@@ -190,17 +186,28 @@ class Runner:
         def survives(force: float) -> bool:
             return self.run(Trial(math.nan, None, direction, force)).recovered
 
-        low = 0.0
-        for force in magnitudes:
-            if not survives(force):
-                high = force
-                tol = self.protocol.impulse_tol / self.protocol.duration
-                while high - low > tol:
-                    mid = 0.5 * (low + high)
-                    low, high = (mid, high) if survives(mid) else (low, mid)
-                break
-            low = force
-        return low * self.protocol.duration
+        tol = self.protocol.impulse_tol / self.protocol.duration
+        return grid_then_bisect(survives, magnitudes, tol) * self.protocol.duration
+
+
+def grid_then_bisect(
+    survives: Callable[[float], bool], grid: Sequence[float], tol: float, low: float = 0.0
+) -> float:
+    """Largest value ``p`` such that ``survives`` holds at every point of the ascending ``grid``
+    below ``p`` and at ``p`` itself: scan the grid upward to its first failing point, then bisect
+    (to ``tol``) between it and the last surviving one (``low`` before the grid, not tried); the
+    grid's top if no point fails. Unlike a bisection over the whole range this never reports a
+    value above a failing grid point, which matters because survival is not monotone in the push
+    size."""
+    for point in grid:
+        if not survives(point):
+            high = point
+            while high - low > tol:
+                mid = 0.5 * (low + high)
+                low, high = (mid, high) if survives(mid) else (low, mid)
+            return low
+        low = point
+    return low
 
 
 def solve_lean(com_x: Callable[[float], float], x_target: float, bracket: tuple[float, float],
@@ -229,24 +236,17 @@ def magnitudes(
     return tuple(top * k / n for k in range(1, n + 1))
 
 
-# --- parallel workers -----------------------------------------------------------------------
-_RUNNER: Runner | None = None
-
-
-def _init_worker(*args) -> None:
-    global _RUNNER
+# --- worker processes -----------------------------------------------------------------------
+def _worker(*args) -> Runner:
     import torch
 
     torch.set_num_threads(1)
-    _RUNNER = Runner(*args)
+    return Runner(*args)
 
 
-def _run_trial(trial: Trial) -> Outcome:
-    return _RUNNER.run(trial)
-
-
-def _max_impulse(job: tuple[int, tuple[float, ...]]) -> float:
-    return _RUNNER.max_impulse(*job)
+def _task(runner: Runner, task: Trial | tuple[int, tuple[float, ...]]) -> Outcome | float:
+    """A trial's outcome, or the largest survivable impulse of a ``(direction, grid)`` job."""
+    return runner.run(task) if isinstance(task, Trial) else runner.max_impulse(*task)
 
 
 @dataclass
@@ -275,8 +275,6 @@ def evaluate(
 ) -> Evaluation:
     """Run the protocol; ``lean`` = (lean coordinate, bracket). Factories must be picklable for
     ``workers > 1`` (each worker builds its own env and agent)."""
-    if workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {workers}")
     t0 = time.perf_counter()
     joint, bracket = lean
     runner = Runner(make_env, make_agent, joint, protocol)
@@ -289,19 +287,11 @@ def evaluate(
             skipped.append(float(x))
             continue
         trials += [Trial(float(x), value, d, f) for d in (1, -1) for f in grids[d]]
-    jobs = [(1, grids[1]), (-1, grids[-1])]
-    if workers == 1:
-        outcomes = [runner.run(t) for t in trials]
-        impulses = [runner.max_impulse(*job) for job in jobs]
-    else:
-        import multiprocessing as mp
-
-        args = (make_env, make_agent, joint, protocol)
-        with ProcessPoolExecutor(workers, mp.get_context("spawn"), _init_worker, args) as pool:
-            chunk = max(1, len(trials) // (8 * workers))
-            outcomes = list(pool.map(_run_trial, trials, chunksize=chunk))
-            impulses = list(pool.map(_max_impulse, jobs))
     runner.env.close()
+    jobs = [(1, grids[1]), (-1, grids[-1])]
+    results = map_tasks(_task, jobs + trials, workers, _worker,
+                        (make_env, make_agent, joint, protocol))  # fmt: skip
+    impulses, outcomes = results[: len(jobs)], results[len(jobs) :]
     scores = score(env_id, agent_name, region, outcomes, impulses)
     return Evaluation(scores, outcomes, skipped, time.perf_counter() - t0)
 
@@ -338,13 +328,14 @@ def trial_rows(region: Region, outcomes: list[Outcome]) -> list[dict]:
 
 
 def benchmark(env_id: str) -> tuple[str, tuple[float, float]]:
-    """``(BoB model, lean bracket)`` of ``env_id``, or a ValueError."""
-    if env_id not in BENCHMARKS:
+    """``(BoB model, lean bracket)`` of ``env_id`` (:mod:`bobgym.catalogue`), or a ValueError."""
+    spec = catalogue.env(env_id)
+    if spec.lean_bracket is None:
         raise ValueError(
             f"{env_id!r} has no Boundary of Balance to score against; evaluate one of "
-            f"{', '.join(BENCHMARKS)}"
+            f"{', '.join(catalogue.env_ids(scored=True))}"
         )
-    return BENCHMARKS[env_id]
+    return spec.model, spec.lean_bracket
 
 
 def load_region(env_id: str, path: Path | None = None) -> Region:

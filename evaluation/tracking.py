@@ -37,7 +37,8 @@ SLACK_PRICE = 1e6  # weight of a COP-limit violation (per m^2, in the metric's u
 class StanceTracker:
     """Tracks a stance-coordinate reference ``(t, r, rd, rdd)`` on a MuJoCo whole-body model."""
 
-    def __init__(self, problem, model: mujoco.MjModel) -> None:  # noqa: ANN001 - WholeBodyProblem
+    def __init__(self, problem, model: mujoco.MjModel) -> None:
+        """``problem``: the BoB's whole-body problem (its stance coordinates and dynamics)."""
         self.problem, self.model = problem, model
         st = problem.stance
         n = st.nr

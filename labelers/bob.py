@@ -13,18 +13,69 @@ be run in threads).
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
+from bobgym import catalogue
+from bobgym.labelers import DEFAULT_SPACING
 from bobgym.labelers import dataset as ds
-from bobgym.labelers.ocp.transcription import BobProblem, Transcription
-from bobgym.models import load_model, model_hash
+from bobgym.labelers.ocp.lip_problem import LipProblem
+from bobgym.labelers.ocp.transcription import BobProblem, Pair, PointResult, Transcription
+from bobgym.labelers.ocp.wholebody import WholeBodyProblem
+from bobgym.models import custom_numeric, load_model, model_hash
+from bobgym.models.posture import home_com
+from bobgym.parallel import map_tasks
+
+#: the BoB problem of each model family
+PROBLEMS: dict[str, type[BobProblem]] = {
+    catalogue.LIP: LipProblem,
+    catalogue.WHOLE_BODY: WholeBodyProblem,
+}
+#: transcription of each model family (see docs/labeler.md): the LIP on a fine uniform mesh; the
+#: whole body on a mesh packed towards t = 0 with path constraints also at two interior points
+#: per interval, acceleration regularisation 1e-4, and IPOPT's exact Hessian with the constraint
+#: Jacobian and Hessian assembled from compiled per-point blocks.
+TRANSCRIPTION = {
+    catalogue.LIP: {"n_intervals": 300},
+    catalogue.WHOLE_BODY: {
+        "n_intervals": 40,
+        "interior_points": 2,
+        "mesh_power": 2.0,
+        "regularization": 1e-4,
+        "tol": 1e-6,
+        "max_iter": 400,  # successful solves take 3-600 iterations; beyond the BoB IPOPT wanders
+        "expand": True,
+        "block_derivatives": True,
+    },
+}
+#: velocity continuation (:func:`extend`, ``BobConfig.extend``) per model family: (scale step,
+#: bisections); None: never (the LIP's optimum is its analytic bound)
+EXTENSION = {catalogue.LIP: None, catalogue.WHOLE_BODY: (0.05, 4)}
+MAX_SCALE = 1.5  # the continuation stops here
+
+
+def bob_model(name: str) -> catalogue.Model:
+    """The catalogue entry of a model with a BoB problem (a ValueError naming them otherwise)."""
+    names = catalogue.model_names(bob=True)
+    if name not in names:
+        raise ValueError(f"unknown BoB model {name!r}; choose {', '.join(names)}")
+    return catalogue.model(name)
+
+
+def default_y(model: str) -> float:
+    """The BoB's COM height y~ (m) unless told otherwise: the model's ``lip_y0`` (the paper's
+    home COM height, lowered to the LIP's)."""
+    return custom_numeric(load_model(model), "lip_y0")
+
+
+def transcription_options(model: str) -> dict:
+    """Keyword arguments of :class:`Transcription` for ``model``'s BoB (by its family)."""
+    return TRANSCRIPTION[bob_model(model).family]
 
 
 @dataclass(frozen=True)
@@ -32,10 +83,10 @@ class BobConfig:
     """Settings of one BoB sweep."""
 
     model: str
-    spacing: float = 0.02
-    y: float = 1.12
-    n_intervals: int | None = None  # default per model
-    x_range: tuple[float, float] | None = None  # search range for x~; default per model
+    spacing: float = DEFAULT_SPACING
+    y: float | None = None  # COM height y~; None: the model's (:func:`default_y`)
+    n_intervals: int | None = None  # default per model family
+    x_range: tuple[float, float] | None = None  # search range for x~; default: the catalogue's
     stop_after: int = 2
     max_points: int | None = None  # cap per chain (small test BoBs)
     extend: bool = False  # velocity continuation of the whole-body optima (:func:`extend`)
@@ -43,50 +94,35 @@ class BobConfig:
     def __post_init__(self) -> None:
         if not self.spacing > 0:
             raise ValueError(f"spacing must be > 0, got {self.spacing}")
-        if self.model not in ("lip", "flat", "segmented"):
-            raise ValueError(f"unknown model {self.model!r}; choose lip, flat or segmented")
+        bob_model(self.model)
+        if self.y is None:
+            object.__setattr__(self, "y", default_y(self.model))
 
+    @property
+    def family(self) -> str:
+        return catalogue.model(self.model).family
 
-#: transcription of each model (see docs/labeler.md): the LIP on a fine uniform mesh; the whole
-#: body on a mesh packed towards t = 0 with path constraints also at two interior points per
-#: interval, acceleration regularisation 1e-4, and IPOPT's exact Hessian with the constraint
-#: Jacobian and Hessian assembled from compiled per-point blocks.
-_WHOLE_BODY = {
-    "n_intervals": 40,
-    "interior_points": 2,
-    "mesh_power": 2.0,
-    "regularization": 1e-4,
-    "tol": 1e-6,
-    "max_iter": 400,  # successful solves take 3-600 iterations; beyond the BoB IPOPT wanders
-    "expand": True,
-    "block_derivatives": True,
-}
-TRANSCRIPTION = {"lip": {"n_intervals": 300}, "flat": _WHOLE_BODY, "segmented": _WHOLE_BODY}
-#: velocity continuation (:func:`extend`, ``BobConfig.extend``) per model: (scale step,
-#: bisections); None: never (the LIP's optimum is its analytic bound)
-EXTENSION = {"lip": None, "flat": (0.05, 4), "segmented": (0.05, 4)}
-MAX_SCALE = 1.5  # the continuation stops here
-DEFAULT_INTERVALS = {k: v["n_intervals"] for k, v in TRANSCRIPTION.items()}
-DEFAULT_RANGE = {"lip": (-1.3, 1.3), "flat": (-0.6, 0.6), "segmented": (-0.6, 0.6)}
+    def options(self) -> dict:
+        """The :class:`Transcription` keyword arguments of this sweep."""
+        options = transcription_options(self.model)
+        return {**options, "n_intervals": self.n_intervals or options["n_intervals"]}
+
+    @property
+    def extension(self) -> tuple[float, int] | None:
+        """``(step, bisections)`` of the velocity continuation; None: none."""
+        return EXTENSION[self.family] if self.extend else None
 
 
 def make_problem(name: str, **margins: float) -> BobProblem:
-    """The BoB problem of a named model, built from its MJCF (``margins``: whole body only,
-    see :class:`~bobgym.labelers.wholebody.WholeBodyProblem`)."""
-    model = load_model(name)
-    if name == "lip":
-        from bobgym.labelers.ocp.lip_problem import LipProblem
-
-        return LipProblem(model)
-    from bobgym.labelers.ocp.wholebody import WholeBodyProblem
-
-    return WholeBodyProblem(model, segmented=(name == "segmented"), **margins)
+    """The BoB problem of a named model, built from its MJCF by its family (``margins``: whole
+    body only, see :class:`~bobgym.labelers.ocp.wholebody.WholeBodyProblem`)."""
+    return PROBLEMS[bob_model(name).family](load_model(name), **margins)
 
 
 def chains(cfg: BobConfig, home_x: float) -> list[tuple[str, list[list[float]]]]:
     """One job per direction: ``(direction, [forward x~..., backward x~...])``, both legs walking
     outward from the home position (the forward leg starts there)."""
-    lo, hi = cfg.x_range or DEFAULT_RANGE[cfg.model]
+    lo, hi = cfg.x_range or catalogue.model(cfg.model).bob_x_range
     s = cfg.spacing
     fwd = [round(home_x + k * s, 6) for k in range(int(np.floor((hi - home_x) / s)) + 1)]
     bwd = [round(home_x - k * s, 6) for k in range(1, int(np.floor((home_x - lo) / s)) + 1)]
@@ -95,7 +131,14 @@ def chains(cfg: BobConfig, home_x: float) -> list[tuple[str, list[list[float]]]]
     return [(d, [leg for leg in (fwd, bwd) if leg]) for d in ("max", "min")]
 
 
-def _row(cfg: BobConfig, x: float, direction: str, res, tr: Transcription, scale) -> dict:  # noqa: ANN001
+def _row(
+    cfg: BobConfig,
+    x: float,
+    direction: str,
+    res: PointResult,
+    tr: Transcription,
+    scale: float | None,
+) -> dict:
     return {
         "model": cfg.model,
         "x": float(x),
@@ -125,9 +168,8 @@ def run_chain(
     last converged neighbour, later legs from the first leg's first point.
     """
     problem = make_problem(cfg.model)
-    n = cfg.n_intervals or DEFAULT_INTERVALS[cfg.model]
-    tr = Transcription(problem, **{**TRANSCRIPTION[cfg.model], "n_intervals": n})
-    extension = EXTENSION[cfg.model] if _extends(cfg) else None
+    tr = Transcription(problem, **cfg.options())
+    extension = cfg.extension
     rows: list[dict] = []
     origin: tuple = (None, None)  # (w, multipliers) of the first point, when it converged
     for i, xs in enumerate(legs):
@@ -162,7 +204,14 @@ def run_chain(
     return rows
 
 
-def _solve_point(tr: Transcription, x: float, y: float, direction: str, w_prev, lam_prev):  # noqa: ANN001, ANN202
+def _solve_point(
+    tr: Transcription,
+    x: float,
+    y: float,
+    direction: str,
+    w_prev: np.ndarray | None,
+    lam_prev: Pair | None,
+) -> PointResult:
     """One BoB point, warm-started from a neighbour when there is one. A warm start that fails
     other than by IPOPT's local infeasibility is retried once (monotone barrier from the
     neighbour's multipliers, else cold): in the sweeps of docs/labeler.md retries rescued 5 of 10
@@ -180,10 +229,12 @@ def _solve_point(tr: Transcription, x: float, y: float, direction: str, w_prev, 
 
 
 def _extends(cfg: BobConfig) -> bool:
-    return cfg.extend and EXTENSION[cfg.model] is not None
+    return cfg.extension is not None
 
 
-def extend(tr: Transcription, res, step: float, bisections: int):  # noqa: ANN001, ANN201
+def extend(
+    tr: Transcription, res: PointResult, step: float, bisections: int
+) -> tuple[PointResult, float]:
     """Velocity continuation of a solved point: ``(result, scale)``.
 
     IPOPT's optimum is local, and the acceleration regularisation in its objective trades initial
@@ -200,7 +251,7 @@ def extend(tr: Transcription, res, step: float, bisections: int):  # noqa: ANN00
     best, lo, hi = res, 1.0, None
     spent_s, spent_it = 0.0, 0
 
-    def attempt(s: float):  # noqa: ANN202
+    def attempt(s: float) -> PointResult | None:
         nonlocal spent_s, spent_it
         trial = tr.solve_from(q0, s * qd0, best.w)
         spent_s, spent_it = spent_s + trial.solve_s, spent_it + trial.iterations
@@ -224,15 +275,26 @@ def extend(tr: Transcription, res, step: float, bisections: int):  # noqa: ANN00
     return best, lo
 
 
+def check_workers(workers: int) -> None:
+    """A ValueError unless ``workers`` (processes) is at least 1."""
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+
+
+def _run_job(cfg: BobConfig, out: str | None, done: dict, job: tuple) -> list[dict]:
+    direction, legs = job
+    return run_chain(cfg, direction, legs, out, done)
+
+
 def run_bob(
     cfg: BobConfig,
     out: Path | None = None,
     workers: int = 1,
     progress: Callable[[int], None] | None = None,
 ) -> dict:
-    """Run (or resume) a BoB sweep; returns the summary of the issue's JSON output."""
-    if workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {workers}")
+    """Run (or resume) a BoB sweep in ``workers`` processes; returns the summary of the issue's
+    JSON output."""
+    check_workers(workers)
     t0 = time.perf_counter()
     h = model_hash(cfg.model)
     done: dict = {}
@@ -241,8 +303,8 @@ def run_bob(
         tmap = {ds.key(t): t["w"] for t in trajs}
         done = {ds.key(r): (r, tmap.get(ds.key(r))) for r in rows}
     # resumed rows only count if they belong to this mesh
-    n = cfg.n_intervals or DEFAULT_INTERVALS[cfg.model]
-    power = TRANSCRIPTION[cfg.model].get("mesh_power", 1.0)
+    options = cfg.options()
+    n, power = options["n_intervals"], options.get("mesh_power", 1.0)
     done = {
         k: v
         for k, v in done.items()
@@ -251,24 +313,11 @@ def run_bob(
         and (v[0]["status"] != "ok" or (v[0]["scale"] is not None) == _extends(cfg))
     }
     # the grid runs through the home COM x (paper: x0 = 0.001 m for the whole body, 0 for the LIP)
-    jobs = chains(cfg, round(make_problem(cfg.model).home_x(), 6))
-    all_rows: list[dict] = []
+    jobs = chains(cfg, round(float(home_com(load_model(cfg.model))[0]), 6))
     outs = str(out) if out is not None else None
-    if workers == 1:
-        for d, legs in jobs:
-            rs = run_chain(cfg, d, legs, outs, done)
-            all_rows += rs
-            if progress:
-                progress(len(rs))
-    else:
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-            futs = [ex.submit(run_chain, cfg, d, legs, outs, done) for d, legs in jobs]
-            for f in as_completed(futs):
-                rs = f.result()
-                all_rows += rs
-                if progress:
-                    progress(len(rs))
+    on_result = (lambda rs: progress(len(rs))) if progress else None
+    chains_rows = map_tasks(partial(_run_job, cfg, outs, done), jobs, workers, on_result=on_result)
+    all_rows = [row for rs in chains_rows for row in rs]
     if out is not None:
         ds.merge_parts(Path(out), cfg.model, h)
     return summarize(cfg, all_rows, time.perf_counter() - t0)
@@ -278,16 +327,21 @@ def run_bob(
 DATA_DIR = Path("runs")
 
 
-def default_dataset(model: str) -> Path:
-    """The default dataset path of ``model``'s BoB."""
-    return DATA_DIR / f"{model}.parquet"
+def default_dataset(model: str, directory: Path = DATA_DIR) -> Path:
+    """The dataset path of ``model``'s BoB in ``directory``: ``<directory>/<model>.parquet``."""
+    return Path(directory) / f"{model}.parquet"
 
 
 def ensure_dataset(
-    model: str, path: Path, y: float = 1.12, spacing: float = 0.02, workers: int = 1
+    model: str,
+    path: Path,
+    y: float | None = None,
+    spacing: float = DEFAULT_SPACING,
+    workers: int = 1,
 ) -> list[dict]:
     """The rows of ``model``'s BoB dataset at ``path`` (model hash checked), solved there first
-    (with ``y``, ``spacing`` and ``workers``) if it does not exist."""
+    (with ``y``, None: the model's, ``spacing`` and ``workers``) if it does not exist."""
+    check_workers(workers)
     path = Path(path)
     if not path.exists():
         run_bob(BobConfig(model=model, spacing=spacing, y=y), out=path, workers=workers)

@@ -13,8 +13,11 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 
+from bobgym import catalogue
 from bobgym.labelers import dataset as ds
+from bobgym.labelers.bob import make_problem
 from bobgym.labelers.ocp.transcription import knot_times, spline
+from bobgym.labelers.ocp.wholebody import WholeBodyProblem
 from bobgym.models import model_hash
 from bobgym.models.contact_modes import contact_mode
 
@@ -47,7 +50,7 @@ class Recovery:
         return seq
 
 
-def recovery(problem, row: dict, w: np.ndarray, substeps: int = 8) -> Recovery:  # noqa: ANN001
+def recovery(problem: WholeBodyProblem, row: dict, w: np.ndarray, substeps: int = 8) -> Recovery:
     """The recovery of one ``ok`` dataset row with decision vector ``w``."""
     times = knot_times(row["horizon"], row["n_intervals"], row["mesh_power"])
     t, r, rd, rdd = spline(times, w, problem.nv, substeps)
@@ -87,7 +90,7 @@ def recovery(problem, row: dict, w: np.ndarray, substeps: int = 8) -> Recovery: 
 def load_points(path: Path, model: str) -> list[tuple[dict, np.ndarray]]:
     """Every ``ok`` row of a whole-body BoB dataset with its decision vector, sorted by
     (direction, x)."""
-    if model not in ("flat", "segmented"):
+    if catalogue.model(model).family != catalogue.WHOLE_BODY:
         raise ValueError(f"recoveries exist for the whole-body models only, not {model!r}")
     rows = ds.load_dataset(Path(path), model, model_hash(model)).to_pylist()
     trajs = {ds.key(t): t["w"] for t in pq.read_table(ds.traj_path(Path(path))).to_pylist()}
@@ -100,8 +103,6 @@ def load_points(path: Path, model: str) -> list[tuple[dict, np.ndarray]]:
 
 def load_recoveries(path: Path, model: str, substeps: int = 8) -> list[Recovery]:
     """Every ``ok`` point of a whole-body BoB dataset as a :class:`Recovery`, sorted by x."""
-    from bobgym.labelers.bob import make_problem
-
     points = load_points(path, model)
     problem = make_problem(model)
     return [recovery(problem, r, w, substeps) for r, w in points]

@@ -32,6 +32,7 @@ def test_lookups_name_the_known_entries():
         "SegmentedFootStand-v0", "FlatFootStand-v0", "LIPStand-v0"
     ]  # fmt: skip
     assert catalogue.env_ids(family=catalogue.BLIPM) == ["BLIPMWalk-v0", "BLIPMStand-v0"]
+    assert catalogue.env_ids(baseline=catalogue.REACTIVE) == ["BLIPMWalk-v0", "BLIPMStand-v0"]
     assert catalogue.benchmark_env("flat") == "FlatFootStand-v0"
     with pytest.raises(ValueError, match="no env scored"):
         catalogue.benchmark_env("blipm")

@@ -33,7 +33,7 @@ def test_demo_renders_frames(tmp_path, capsys):
     ("args", "message"),
     [
         (["demo", "--env", "Walker2d-v5"], "invalid choice"),
-        (["demo", "--seconds", "-1"], "--seconds"),
+        (["demo", "--seconds", "-1"], "seconds must be positive"),
         (["demo", "--push", "-5"], "magnitude"),
         (["nonsense"], "invalid choice"),
     ],

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import pickle
-import re
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,27 +19,23 @@ from pathlib import Path
 import numpy as np
 
 from bobgym.training.config import algorithm_class
+from bobgym.training.train import CHECKPOINT, checkpoint_file
 
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"
-_CHECKPOINT = re.compile(r"^rl_model_(\d+)_steps\.zip$")
 
 
 class PolicyAgent:
-    """A trained SB3 model acting deterministically on observations normalised as in training;
-    with ``residual`` (a :class:`~bobgym.training.residual.BaselineResidual` around the env) its
-    action corrects the baseline controller's, as in training."""
+    """A trained SB3 model acting deterministically on observations normalised as in training."""
 
-    def __init__(self, model, normalization=None, residual=None):
+    def __init__(self, model, normalization=None):
         self.model = model
         self.normalization = normalization
-        self.residual = residual
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        raw = obs
         if self.normalization is not None:
             obs = self.normalization.normalize_obs(obs)
         action, _ = self.model.predict(obs, deterministic=True)
-        return action if self.residual is None else self.residual.correct(raw, action)
+        return action
 
 
 @dataclass(frozen=True)
@@ -67,7 +62,7 @@ def resolve(spec: str, env_id: str) -> tuple[Path, Path | None, dict | None]:
         if not (path / "model.zip").exists():
             raise ValueError(
                 f"no pretrained agent is shipped for {env_id}; train one with `bobgym train` and "
-                "pass its run directory as --agent"
+                "pass its run directory as the agent"
             )
     else:
         path = Path(spec)
@@ -84,11 +79,11 @@ def resolve(spec: str, env_id: str) -> tuple[Path, Path | None, dict | None]:
         record = path / "run.json"
     else:
         model = path
-        checkpoint = _CHECKPOINT.match(path.name)
-        normalization = path.with_name(
-            f"rl_model_vecnormalize_{checkpoint.group(1)}_steps.pkl"
-            if checkpoint
-            else "vecnormalize.pkl"
+        is_checkpoint = CHECKPOINT.fullmatch(path.name) is not None
+        normalization = (
+            checkpoint_file(path, "vecnormalize")
+            if is_checkpoint
+            else path.with_name("vecnormalize.pkl")
         )
         record = next((d / "run.json" for d in path.parents[:2] if (d / "run.json").exists()),
                       path.with_name("run.json"))  # fmt: skip
@@ -148,18 +143,7 @@ def load_policy(spec: str, env_id: str, env) -> PolicyAgent:
                 stats = pickle.load(f)  # a VecNormalize without its venv: only obs_rms is used
         except Exception as exc:
             raise ValueError(f"{normalization}: cannot load ({type(exc).__name__})") from None
-    return PolicyAgent(model, stats, _residual(run, env, model_zip))
-
-
-def _residual(run: dict | None, env, where: Path):
-    """The residual wrapper that the run trained in (None: a plain policy)."""
-    from bobgym.training.residual import parse_wrapper, wrap
-
-    try:
-        wrapper = parse_wrapper(((run or {}).get("hyperparams") or {}).get("env_wrapper"))
-    except ValueError as exc:
-        raise ValueError(f"{where}: run.json: {exc}") from None
-    return None if wrapper is None else wrap(env, wrapper)
+    return PolicyAgent(model, stats)
 
 
 def load_agent(spec: str, env_id: str, env):

@@ -1,13 +1,13 @@
 """Training hyperparameters per env id, in rl-zoo3's YAML layout (``hyperparams/<algo>.yml``).
 
 Each file maps an env id to its settings. The special keys are ``n_envs``, ``n_timesteps``,
-``policy``, ``normalize`` (``true``/``false`` or ``VecNormalize`` keyword arguments),
-``env_kwargs``, ``policy_kwargs`` and ``env_wrapper`` (one of
-:data:`bobgym.training.residual.WRAPPERS` by name, with its keyword arguments); every other key
-is a keyword argument of the algorithm. Two rl-zoo3 conventions are kept: ``"lin_<value>"`` is a
-schedule decaying linearly to 0, and ``policy_kwargs.activation_fn`` names a ``torch.nn``
-activation. Unlike rl-zoo3, nothing is evaluated as Python: ``policy_kwargs`` is a YAML mapping
-and ``env_wrapper`` must be one of the known names.
+``policy``, ``normalize`` (``true``/``false`` or ``VecNormalize`` keyword arguments; its reward
+discount is the algorithm's ``gamma``, as in rl-zoo3), ``env_kwargs`` and ``policy_kwargs``;
+every other key is a keyword argument of the algorithm. Two rl-zoo3 conventions are kept:
+``"lin_<value>"`` is a schedule decaying linearly to 0, and ``policy_kwargs.activation_fn`` names
+a ``torch.nn`` activation (:data:`ACTIVATIONS`). Unlike rl-zoo3, nothing is evaluated as Python:
+``policy_kwargs`` is a YAML mapping. :mod:`bobgym.training.zoo` writes the files that rl-zoo3
+itself reads.
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ import yaml
 
 ALGOS = ("ppo", "sac")
 SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
-ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
-_SPECIAL = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "policy_kwargs",
-            "env_wrapper")  # fmt: skip
+#: ``policy_kwargs.activation_fn`` names and their ``torch.nn`` classes
+ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
+SPECIAL = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "policy_kwargs")
 
 
 @dataclass(frozen=True)
@@ -45,11 +45,11 @@ class Hyperparams:
     n_envs: int
     n_timesteps: int
     policy: str
-    normalize: dict | None  # VecNormalize keyword arguments, None: no normalisation
+    normalize: dict | None  # VecNormalize keyword arguments but gamma, None: no normalisation
+    gamma: float  # the algorithm's discount (also VecNormalize's)
     env_kwargs: dict = field(default_factory=dict)
     policy_kwargs: dict = field(default_factory=dict)
     algo_kwargs: dict = field(default_factory=dict)
-    env_wrapper: tuple[str, dict] | None = None  # (name, kwargs), see bobgym.training.residual
     raw: dict = field(default_factory=dict)  # the YAML entry as written (saved in the run dir)
 
 
@@ -88,11 +88,11 @@ def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> Hyperp
     entry = table[env_id]
     if not isinstance(entry, dict):
         raise ValueError(f"{path}: the entry of {env_id} must be a mapping")
-    allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "env", "policy"}
-    unknown = sorted(set(entry) - allowed - set(_SPECIAL))
+    parameters = inspect.signature(cls.__init__).parameters
+    unknown = sorted(set(entry) - (set(parameters) - {"self", "env", "policy"}) - set(SPECIAL))
     if unknown:
         raise ValueError(f"{path}: {env_id}: unknown {algo} hyperparameter(s) {unknown}")
-    algo_kwargs = {k: _schedule(k, v) for k, v in entry.items() if k not in _SPECIAL}
+    algo_kwargs = {k: _schedule(k, v) for k, v in entry.items() if k not in SPECIAL}
     for key in ("seed", "tensorboard_log", "verbose"):
         if key in algo_kwargs:
             raise ValueError(f"{path}: {env_id}: {key!r} is set by `bobgym train`, not the YAML")
@@ -103,10 +103,10 @@ def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> Hyperp
         n_timesteps=_positive_int(entry.get("n_timesteps", 1_000_000), "n_timesteps", path),
         policy=str(entry.get("policy", "MlpPolicy")),
         normalize=_normalize(entry.get("normalize", False), path),
+        gamma=float(algo_kwargs.get("gamma", parameters["gamma"].default)),
         env_kwargs=_mapping(entry.get("env_kwargs"), "env_kwargs", path),
         policy_kwargs=_policy_kwargs(_mapping(entry.get("policy_kwargs"), "policy_kwargs", path)),
         algo_kwargs=algo_kwargs,
-        env_wrapper=_wrapper(entry.get("env_wrapper"), path),
         raw=dict(entry),
     )
 
@@ -129,21 +129,14 @@ def _mapping(value, name: str, path: Path) -> dict:
     return dict(value)
 
 
-def _wrapper(value, path: Path) -> tuple[str, dict] | None:
-    from bobgym.training.residual import parse_wrapper
-
-    try:
-        return parse_wrapper(value)
-    except ValueError as exc:
-        raise ValueError(f"{path}: {exc}") from None
-
-
 def _normalize(value, path: Path) -> dict | None:
     if value is True:
         return {}
     if value is False or value is None:
         return None
     if isinstance(value, dict):
+        if "gamma" in value:
+            raise ValueError(f"{path}: normalize takes no gamma (it is the algorithm's gamma)")
         return dict(value)
     raise ValueError(f"{path}: normalize must be true, false or a mapping, got {value!r}")
 
@@ -162,8 +155,9 @@ def _policy_kwargs(kwargs: dict) -> dict:
     if name is None:
         return kwargs
     if name not in ACTIVATIONS:
-        raise ValueError(f"policy_kwargs.activation_fn {name!r}: choose one of {ACTIVATIONS}")
+        raise ValueError(
+            f"policy_kwargs.activation_fn {name!r}: choose one of {', '.join(ACTIVATIONS)}"
+        )
     from torch import nn
 
-    classes = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU}
-    return {**kwargs, "activation_fn": classes[name]}
+    return {**kwargs, "activation_fn": getattr(nn, ACTIVATIONS[name])}

@@ -11,6 +11,9 @@ A run directory holds everything of one run::
                               for SAC, rl_model_replay_buffer_<N>_steps.pkl (the last two kept)
     eval/evaluations.npz      EvalCallback's log        tb/  TensorBoard logs
 
+:class:`Experiment` takes a run through the steps of rl-zoo3's ``ExperimentManager``: set up the
+run directory (:meth:`~Experiment.open`), build the envs and the model
+(:meth:`~Experiment.build`), learn and save (:meth:`~Experiment.learn`); :func:`train` runs them.
 ``resume=True`` continues from the newest checkpoint (its model, normalisation statistics and
 replay buffer) with the step count kept, up to the same target. The random streams are seeded
 again from the run's seed, so a resumed run is reproducible but not identical to an unbroken one.
@@ -30,19 +33,17 @@ import yaml
 
 from bobgym.training.config import Hyperparams, algorithm_class, load_hyperparams
 
-CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
+CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip")
 EVAL_SEED_OFFSET = 10_000  # the evaluation env's seed is the run's seed plus this
 
 
-def make_env(env_id: str, env_kwargs: dict, wrapper: tuple[str, dict] | None = None):
-    """One env of ``env_id`` (registers bobgym's ids first, so it works in worker processes),
-    in the hyperparameters' ``env_wrapper`` if one is given."""
+def make_env(env_id: str, env_kwargs: dict):
+    """One env of ``env_id`` (registers bobgym's ids first, so it works in worker processes)."""
     import gymnasium as gym
 
     import bobgym  # noqa: F401
-    from bobgym.training.residual import wrap
 
-    return wrap(gym.make(env_id, **env_kwargs), wrapper)
+    return gym.make(env_id, **env_kwargs)
 
 
 def check_env_id(env_id: str) -> None:
@@ -58,13 +59,14 @@ def check_env_id(env_id: str) -> None:
 
 
 def model_of_env(env_id: str) -> str | None:
-    """Name of the bobgym model (``bobgym.models.MODELS``) the env simulates, if it is one."""
-    from bobgym.models import MODELS, model_path
+    """Name of the bobgym model (:mod:`bobgym.catalogue`) the env simulates; None for an env
+    that is not bobgym's."""
+    from bobgym import catalogue
 
-    env = make_env(env_id, {})
-    path = str(getattr(env.unwrapped, "fullpath", ""))
-    env.close()
-    return next((name for name in MODELS if str(model_path(name)) == path), None)
+    try:
+        return catalogue.env(env_id).model
+    except ValueError:
+        return None
 
 
 def run_record(env_id: str, algo: str, seed: int, hp: Hyperparams, target: int) -> dict:
@@ -91,81 +93,169 @@ def latest_checkpoint(run_dir: Path) -> tuple[int, Path] | None:
     found = [
         (int(m.group(1)), p)
         for p in (run_dir / "checkpoints").glob("rl_model_*_steps.zip")
-        if (m := CHECKPOINT.search(p.name))
+        if (m := CHECKPOINT.fullmatch(p.name))
     ]
     return max(found) if found else None
 
 
-def _checkpoint_file(zip_path: Path, kind: str) -> Path:
-    steps = CHECKPOINT.search(zip_path.name).group(1)
+def checkpoint_file(zip_path: Path, kind: str) -> Path:
+    """The ``kind`` pickle (``vecnormalize``, ``replay_buffer``) beside a checkpoint's zip."""
+    steps = CHECKPOINT.fullmatch(zip_path.name).group(1)
     return zip_path.with_name(f"rl_model_{kind}_{steps}_steps.pkl")
 
 
-def _callbacks(
-    run_dir: Path,
-    algo: str,
-    eval_env,
-    n_envs: int,
-    eval_freq: int,
-    save_freq: int,
-    eval_episodes: int,
-):
-    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
-
-    class PrunedCheckpoint(CheckpointCallback):
-        """CheckpointCallback that keeps only the newest two checkpoints' pickles."""
-
-        def _on_step(self) -> bool:
-            saved = self.n_calls % self.save_freq == 0
-            result = super()._on_step()
-            if saved:
-                found = sorted(
-                    Path(self.save_path).glob("rl_model_*_steps.zip"),
-                    key=lambda p: int(CHECKPOINT.search(p.name).group(1)),
-                )
-                for old in found[:-2]:
-                    for kind in ("vecnormalize", "replay_buffer"):
-                        _checkpoint_file(old, kind).unlink(missing_ok=True)
-            return result
-
-    class SaveNormalization(BaseCallback):
-        """On a new best model, save the training env's normalisation statistics beside it."""
-
-        def _on_step(self) -> bool:
-            venv = self.model.get_vec_normalize_env()
-            if venv is not None:
-                venv.save(str(run_dir / "best" / "vecnormalize.pkl"))
-            return True
-
-    checkpoint = PrunedCheckpoint(
-        save_freq=max(save_freq // n_envs, 1),
-        save_path=str(run_dir / "checkpoints"),
-        save_vecnormalize=True,
-        save_replay_buffer=algo == "sac",
-    )
-    evaluation = EvalCallback(
-        eval_env,
-        callback_on_new_best=SaveNormalization(),
-        n_eval_episodes=eval_episodes,
-        eval_freq=max(eval_freq // n_envs, 1),
-        log_path=str(run_dir / "eval"),
-        best_model_save_path=str(run_dir / "best"),
-        deterministic=True,
-        verbose=0,
-    )
-    return [checkpoint, evaluation]
+def default_run_dir(algo: str, env_id: str, seed: int) -> Path:
+    """``runs/train/<algo>_<env>_s<seed>``."""
+    return Path("runs") / "train" / f"{algo}_{env_id}_s{seed}"
 
 
-def _vec_env(env_id: str, hp: Hyperparams, n_envs: int, seed: int):
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+class Experiment:
+    """One run of ``algo`` on ``env_id``: its settings, checked, and the steps of a session."""
 
-    return make_vec_env(
-        partial(make_env, env_id, hp.env_kwargs, hp.env_wrapper),
-        n_envs=n_envs,
-        seed=seed,
-        vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
-    )
+    def __init__(
+        self,
+        env_id: str,
+        algo: str,
+        seed: int = 0,
+        hyperparams: Path | None = None,
+        out: Path | None = None,
+        timesteps: int | None = None,
+        n_envs: int | None = None,
+        eval_freq: int = 25_000,
+        save_freq: int = 50_000,
+        eval_episodes: int = 5,
+    ):
+        algorithm_class(algo)
+        check_env_id(env_id)
+        self.hp = load_hyperparams(algo, env_id, hyperparams)
+        for name, value in (
+            ("timesteps", timesteps),
+            ("n_envs", n_envs),
+            ("eval_freq", eval_freq),
+            ("save_freq", save_freq),
+            ("eval_episodes", eval_episodes),
+        ):
+            if value is not None and value < 1:
+                raise ValueError(f"{name} must be >= 1, got {value}")
+        self.env_id, self.algo, self.seed, self.timesteps = env_id, algo, seed, timesteps
+        self.run_dir = Path(out) if out is not None else default_run_dir(algo, env_id, seed)
+        self.n_envs = n_envs or self.hp.n_envs
+        self.eval_freq, self.save_freq, self.eval_episodes = eval_freq, save_freq, eval_episodes
+
+    @property
+    def record_path(self) -> Path:
+        return self.run_dir / "run.json"
+
+    def open(self, resume: bool) -> dict:
+        """The run's record: a new one, or (``resume``) the one in the run directory, checked to
+        be a run of these settings, with its target updated by ``timesteps``."""
+        if not self.record_path.exists():
+            return run_record(
+                self.env_id, self.algo, self.seed, self.hp, self.timesteps or self.hp.n_timesteps
+            )
+        if not resume:
+            raise ValueError(f"{self.run_dir} already holds a run; resume it or choose another out")
+        record = json.loads(self.record_path.read_text())
+        for key, value in (("env", self.env_id), ("algo", self.algo), ("seed", self.seed)):
+            if record[key] != value:
+                raise ValueError(f"{self.run_dir} is a run of {key} {record[key]!r}, not {value!r}")
+        record["target_timesteps"] = self.timesteps or record["target_timesteps"]
+        return record
+
+    def build(self, resume: bool):
+        """``(model, evaluation env, checkpoint or None)``: the training envs (normalised as the
+        hyperparameters say) and the model on them, new or from the newest checkpoint."""
+        import torch
+        from stable_baselines3.common.utils import set_random_seed
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        (self.run_dir / "config.yml").write_text(
+            yaml.safe_dump({self.env_id: self.hp.raw}, sort_keys=False)
+        )
+        torch.set_num_threads(1)  # small MLPs: one thread is fastest and leaves cores to the envs
+        set_random_seed(self.seed)
+        venv = self._vec_env(self.n_envs, self.seed)
+        eval_env = self._vec_env(1, self.seed + EVAL_SEED_OFFSET)
+        checkpoint = latest_checkpoint(self.run_dir) if resume else None
+        cls = algorithm_class(self.algo)
+        tensorboard = _tensorboard_dir(self.run_dir)
+        normalize = self.hp.normalize
+        if checkpoint is not None:
+            if normalize is not None:
+                stats = checkpoint_file(checkpoint[1], "vecnormalize")
+                venv = VecNormalize.load(str(stats), venv)
+            model = cls.load(str(checkpoint[1]), env=venv, tensorboard_log=tensorboard)
+            model.set_random_seed(self.seed)
+            if self.algo == "sac":
+                model.load_replay_buffer(str(checkpoint_file(checkpoint[1], "replay_buffer")))
+        else:
+            if normalize is not None:
+                venv = VecNormalize(venv, gamma=self.hp.gamma, **normalize)
+            model = cls(
+                self.hp.policy,
+                venv,
+                seed=self.seed,
+                tensorboard_log=tensorboard,
+                verbose=0,
+                policy_kwargs=self.hp.policy_kwargs or None,
+                **self.hp.algo_kwargs,
+            )
+        if normalize is not None:
+            kwargs = {k: v for k, v in normalize.items() if k != "norm_reward"}
+            eval_env = VecNormalize(
+                eval_env, training=False, norm_reward=False, gamma=self.hp.gamma, **kwargs
+            )
+        return model, eval_env, checkpoint
+
+    def learn(
+        self, record: dict, model, eval_env, new: bool, progress: bool, command: list[str]
+    ) -> dict:
+        """One session: learn up to the record's target, save the model and its normalisation
+        statistics, and write the session into ``run.json``; returns the record."""
+        start = int(model.num_timesteps)
+        target = record["target_timesteps"]
+        session = {"command": command, "start_timesteps": start, "n_envs": self.n_envs}
+        record["sessions"].append(session)
+        self.record_path.write_text(json.dumps(record, indent=2))
+        t0 = time.perf_counter()
+        if start < target:
+            from bobgym.training.callbacks import callbacks
+
+            model.learn(
+                total_timesteps=target - start,
+                callback=callbacks(self.run_dir, self.algo, eval_env, self.n_envs,
+                                   self.eval_freq, self.save_freq, self.eval_episodes),
+                reset_num_timesteps=new,
+                tb_log_name=self.algo,
+                progress_bar=_progress_bar(progress),
+            )  # fmt: skip
+        wall = time.perf_counter() - t0
+        model.save(str(self.run_dir / "model.zip"))
+        if self.hp.normalize is not None:
+            model.get_vec_normalize_env().save(str(self.run_dir / "vecnormalize.pkl"))
+        model.get_env().close()
+        eval_env.close()
+        steps = int(model.num_timesteps) - start
+        session.update(
+            end_timesteps=int(model.num_timesteps),
+            wall_s=round(wall, 2),
+            steps_per_s=round(steps / wall, 1) if wall > 0 and steps else None,
+        )
+        record["timesteps"] = int(model.num_timesteps)
+        self.record_path.write_text(json.dumps(record, indent=2))
+        return record
+
+    def _vec_env(self, n_envs: int, seed: int):
+        from stable_baselines3.common.env_util import make_vec_env
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+        return make_vec_env(
+            partial(make_env, self.env_id, self.hp.env_kwargs),
+            n_envs=n_envs,
+            seed=seed,
+            vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
+        )
 
 
 def _tensorboard_dir(run_dir: Path) -> str | None:
@@ -197,103 +287,12 @@ def train(
     progress: bool = True,
     command: list[str] | None = None,
 ) -> dict:
-    """Train (or resume) one run; returns its ``run.json`` record."""
-    algorithm_class(algo)
-    check_env_id(env_id)
-    hp = load_hyperparams(algo, env_id, hyperparams)
-    for name, value in (
-        ("timesteps", timesteps),
-        ("n_envs", n_envs),
-        ("eval_freq", eval_freq),
-        ("save_freq", save_freq),
-        ("eval_episodes", eval_episodes),
-    ):
-        if value is not None and value < 1:
-            raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {value}")
-    run_dir = Path(out) if out is not None else Path("runs") / "train" / f"{algo}_{env_id}_s{seed}"
-    record_path = run_dir / "run.json"
-    target = timesteps or hp.n_timesteps
-    if record_path.exists():
-        if not resume:
-            raise ValueError(f"{run_dir} already holds a run; pass --resume or another --out")
-        record = json.loads(record_path.read_text())
-        for key, value in (("env", env_id), ("algo", algo), ("seed", seed)):
-            if record[key] != value:
-                raise ValueError(f"{run_dir} is a run of {key} {record[key]!r}, not {value!r}")
-        target = timesteps or record["target_timesteps"]
-        record["target_timesteps"] = target
-        if record.get("timesteps", 0) >= target:
-            return {**record, "run_dir": str(run_dir)}  # finished: nothing to resume
-    else:
-        record = run_record(env_id, algo, seed, hp, target)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "config.yml").write_text(yaml.safe_dump({env_id: hp.raw}, sort_keys=False))
-
-    import torch
-    from stable_baselines3.common.utils import set_random_seed
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    torch.set_num_threads(1)  # small MLPs: one thread is fastest and leaves cores to the envs
-    set_random_seed(seed)
-    workers = n_envs or hp.n_envs
-    venv = _vec_env(env_id, hp, workers, seed)
-    eval_env = _vec_env(env_id, hp, 1, seed + EVAL_SEED_OFFSET)
-    checkpoint = latest_checkpoint(run_dir) if resume else None
-    cls = algorithm_class(algo)
-    tensorboard = _tensorboard_dir(run_dir)
-    if checkpoint is not None:
-        if hp.normalize is not None:
-            venv = VecNormalize.load(str(_checkpoint_file(checkpoint[1], "vecnormalize")), venv)
-        model = cls.load(str(checkpoint[1]), env=venv, tensorboard_log=tensorboard)
-        model.set_random_seed(seed)
-        if algo == "sac":
-            model.load_replay_buffer(str(_checkpoint_file(checkpoint[1], "replay_buffer")))
-    else:
-        if hp.normalize is not None:
-            venv = VecNormalize(venv, **hp.normalize)
-        model = cls(
-            hp.policy,
-            venv,
-            seed=seed,
-            tensorboard_log=tensorboard,
-            verbose=0,
-            policy_kwargs=hp.policy_kwargs or None,
-            **hp.algo_kwargs,
-        )
-    if hp.normalize is not None:
-        eval_env = VecNormalize(
-            eval_env,
-            training=False,
-            norm_reward=False,
-            **{k: v for k, v in hp.normalize.items() if k != "norm_reward"},
-        )
-    start = int(model.num_timesteps)
-    session = {"command": command or sys.argv, "start_timesteps": start, "n_envs": workers}
-    record["sessions"].append(session)
-    record_path.write_text(json.dumps(record, indent=2))
-    t0 = time.perf_counter()
-    if start < target:
-        model.learn(
-            total_timesteps=target - start,
-            callback=_callbacks(
-                run_dir, algo, eval_env, workers, eval_freq, save_freq, eval_episodes
-            ),
-            reset_num_timesteps=checkpoint is None,
-            tb_log_name=algo,
-            progress_bar=_progress_bar(progress),
-        )
-    wall = time.perf_counter() - t0
-    model.save(str(run_dir / "model.zip"))
-    if hp.normalize is not None:
-        model.get_vec_normalize_env().save(str(run_dir / "vecnormalize.pkl"))
-    venv.close()
-    eval_env.close()
-    steps = int(model.num_timesteps) - start
-    session.update(
-        end_timesteps=int(model.num_timesteps),
-        wall_s=round(wall, 2),
-        steps_per_s=round(steps / wall, 1) if wall > 0 and steps else None,
-    )
-    record["timesteps"] = int(model.num_timesteps)
-    record_path.write_text(json.dumps(record, indent=2))
-    return {**record, "run_dir": str(run_dir)}
+    """Train (or resume) one run; returns its ``run.json`` record and ``run_dir``."""
+    experiment = Experiment(env_id, algo, seed, hyperparams, out, timesteps, n_envs, eval_freq,
+                            save_freq, eval_episodes)  # fmt: skip
+    record = experiment.open(resume)
+    if record.get("timesteps", 0) < record["target_timesteps"]:  # else finished: nothing to do
+        model, eval_env, checkpoint = experiment.build(resume)
+        record = experiment.learn(record, model, eval_env, checkpoint is None, progress,
+                                  command or sys.argv)  # fmt: skip
+    return {**record, "run_dir": str(experiment.run_dir)}

@@ -1,6 +1,6 @@
 """The Parietti-Geyer reactive balance controller for the bLIPM (Sec. III of the paper).
 
-It lives in ``training`` as the baseline policy of :class:`bobgym.envs.blipm.BLIPMWalkEnv` (the
+It is the baseline policy of :class:`bobgym.envs.blipm.BLIPMWalkEnv` (the
 env never imports it; an agent can replace it). Inputs are (x_now, v_now, v*, L_step), positions
 measured from the stance foot (single support) or the hind foot (double support), positive in
 the direction of motion, which makes the strategy symmetric for backward motion (Sec. III-C).

@@ -26,14 +26,14 @@ Every physical parameter is read from the compiled MjModel (:class:`BLIPMParams`
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 
 import mujoco
 import numpy as np
 from gymnasium import spaces
-from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
+from gymnasium.utils import EzPickle
 
-from bobgym.envs.base import ForcePulse, check_options, validate_action
+from bobgym.envs.base import BobgymEnv, PushSchedule, check_options, validate_action
 from bobgym.envs.blipm.model import (
     TOUCHDOWN_ANGLE_TOLERANCE,
     BLIPMParams,
@@ -54,16 +54,8 @@ DEFAULT_CAMERA_CONFIG = {
 }
 
 
-def _pulses(pushes: Sequence) -> list[ForcePulse]:
-    out = []
-    for push in pushes:
-        if isinstance(push, ForcePulse):
-            out.append(push)
-        elif isinstance(push, Mapping):
-            out.append(ForcePulse.from_dict(push))
-        else:
-            raise ValueError(f"a push must be a ForcePulse or a dict, got {push!r}")
-    return out
+#: the model's body weight m g (N) from the MJCF: the unit of the paper's pushes (% bw)
+WEIGHT = BLIPMParams.from_model(load_blipm_model()).weight
 
 
 def _finite(name: str, value) -> float:
@@ -76,14 +68,14 @@ def _finite(name: str, value) -> float:
     return value
 
 
-class BLIPMWalkEnv(MujocoEnv):
+class BLIPMWalkEnv(BobgymEnv):
     r"""Walk the bipedal linear inverted pendulum at a commanded speed, under pushes.
 
     The bLIPM of Parietti & Geyer: a 50 kg point mass at constant height 0.8 m on two massless
     legs of at most 1 m. The agent makes the two decisions of the paper's balance controller:
     where to put the swing foot in single support, and how much longer to stay in double
-    support. :class:`bobgym.training.blipm_controller.ReactiveBalanceController` is the paper's
-    controller and a drop-in policy.
+    support. :class:`bobgym.envs.blipm.ReactiveBalanceController` is the paper's controller and
+    a drop-in policy.
 
     ## Action Space
     ``Box(-1, 1, (2,), float32)``; both entries are always given, each acts in its phase.
@@ -126,11 +118,14 @@ class BLIPMWalkEnv(MujocoEnv):
     ``phi``, ``phi_dot``).
 
     ## Disturbances
-    ``options["pushes"]``: a list of :class:`bobgym.envs.base.ForcePulse` (or dicts) applied
-    exactly; otherwise, with ``random_pushes``, one pulse per episode of ``push_range_bw`` body
-    weights, random sign, duration in ``push_duration_range`` s and onset in
-    ``push_onset_range`` s. ``options["constant_force"]`` (N, + forward) acts throughout.
-    ``options["speed_schedule"]``: ``[(time s, v*), ...]`` changes v* during the episode.
+    ``options["push"]``: a dict (``magnitude`` N, ``direction``, ``duration`` s, ``onset`` s), a
+    :class:`bobgym.envs.base.ForcePulse` or a list of them, applied exactly (even an empty list
+    replaces the random push); otherwise, with ``random_pushes`` (env argument, or reset option
+    for one episode), one pulse per episode (:class:`bobgym.envs.base.PushSchedule`): magnitude
+    in ``push_magnitude_range`` N, random sign, duration in ``push_duration_range`` s and onset
+    in ``push_onset_range`` s. ``options["constant_force"]`` (N, + forward) acts throughout.
+    ``options["speed_schedule"]``: ``[(time s, v*), ...]`` changes v* during the episode. Pushes
+    act on the mass (``qfrc_applied`` on the slide).
 
     ## Episode End
     Terminated when the model falls: the stance leg reaches ``l_max`` before the swing leg has
@@ -141,7 +136,8 @@ class BLIPMWalkEnv(MujocoEnv):
     ``time``, ``x`` (world), ``v``, ``target_speed``, ``phase`` ("single"/"double"),
     ``stance`` ("left"/"right"/"both"), ``step_count`` (touch-downs), ``feet`` (left, right
     ground positions; a swing foot's is where it points at the ground), ``x_now``, ``L_step``,
-    ``external_force`` (N), ``fell``, and ``events`` of this step (touchdown, liftoff,
+    ``push_force`` (N, the pulses' force in the last physics step; the constant force not
+    included), ``push_active``, ``fell``, and ``events`` of this step (touchdown, liftoff,
     target_speed, fall) with their times.
 
     ## Arguments
@@ -152,8 +148,8 @@ class BLIPMWalkEnv(MujocoEnv):
     | ``target_speed_range`` | (0.0, 1.5) | m/s, random v* at reset |
     | ``max_target_speed`` | 2.5 | m/s, larger ``|v*|`` is a ValueError |
     | ``stance_length`` | 0.9 | m, foot distance when starting to stand |
-    | ``random_pushes`` | True | draw one push per episode unless ``pushes`` is given |
-    | ``push_range_bw`` | (0.0, 0.6) | push magnitude in body weights |
+    | ``random_pushes`` | True | draw one push per episode unless ``push`` is given |
+    | ``push_magnitude_range`` | (0.0, 294.3) | N; 0.6 x the MJCF's m g = 490.5 N (0.6 bw) |
     | ``push_duration_range`` | (0.1, 0.35) | s |
     | ``push_onset_range`` | (1.0, 10.0) | s |
     | ``healthy_reward`` | 1.0 | per step |
@@ -162,8 +158,7 @@ class BLIPMWalkEnv(MujocoEnv):
     | ``render_mode`` | None | "human" or "rgb_array" |
     """
 
-    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
-    _reset_options = ("target_speed", "speed_schedule", "pushes", "constant_force", "initial_state")
+    RESET_OPTIONS = ("target_speed", "speed_schedule", "constant_force", "initial_state")
 
     def __init__(
         self,
@@ -173,7 +168,7 @@ class BLIPMWalkEnv(MujocoEnv):
         max_target_speed: float = 2.5,
         stance_length: float = 0.9,
         random_pushes: bool = True,
-        push_range_bw: tuple[float, float] = (0.0, 0.6),
+        push_magnitude_range: tuple[float, float] = (0.0, 0.6 * WEIGHT),
         push_duration_range: tuple[float, float] = (0.1, 0.35),
         push_onset_range: tuple[float, float] = (1.0, 10.0),
         healthy_reward: float = 1.0,
@@ -184,25 +179,36 @@ class BLIPMWalkEnv(MujocoEnv):
         height: int = 480,
         default_camera_config: dict | None = None,
     ):
-        if int(frame_skip) < 1:
-            raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
+        EzPickle.__init__(
+            self, frame_skip=frame_skip, swing_torque_limit=swing_torque_limit,
+            target_speed_range=target_speed_range, max_target_speed=max_target_speed,
+            stance_length=stance_length, random_pushes=random_pushes,
+            push_magnitude_range=push_magnitude_range, push_duration_range=push_duration_range,
+            push_onset_range=push_onset_range, healthy_reward=healthy_reward,
+            speed_cost_weight=speed_cost_weight, reset_noise_scale=reset_noise_scale,
+            render_mode=render_mode, width=width, height=height,
+            default_camera_config=default_camera_config,
+        )  # fmt: skip
         self._swing_torque_limit = swing_torque_limit
         self._max_target_speed = _finite("max_target_speed", max_target_speed)
         self._target_speed_range = tuple(float(v) for v in target_speed_range)
         for v in self._target_speed_range:
             self._check_speed(v)
         self._stance_length = _finite("stance_length", stance_length)
-        self._random_pushes = bool(random_pushes)
-        self._push_range_bw = tuple(float(v) for v in push_range_bw)
-        self._push_duration_range = tuple(float(v) for v in push_duration_range)
-        self._push_onset_range = tuple(float(v) for v in push_onset_range)
+        self._init_pushes(
+            random_pushes,
+            PushSchedule(
+                magnitude=push_magnitude_range,
+                duration=push_duration_range,
+                onset=push_onset_range,
+            ),
+        )
         self._healthy_reward = float(healthy_reward)
         self._speed_cost_weight = float(speed_cost_weight)
         self._reset_noise_scale = float(reset_noise_scale)
-        self.metadata = dict(self.metadata, render_fps=int(round(1000 / int(frame_skip))))
         super().__init__(
             str(model_path("blipm")),  # _initialize_simulation compiles it via load_blipm_model
-            int(frame_skip),
+            frame_skip,
             observation_space=spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float64),
             render_mode=render_mode,
             width=width,
@@ -246,12 +252,11 @@ class BLIPMWalkEnv(MujocoEnv):
         self._phi_ref = 0.0
         self._target_speed = 0.0
         self._schedule: list[tuple[float, float]] = []
-        self._pushes: list[ForcePulse] = []
         self._constant_force = 0.0
         self._step_count = 0
         self._fell = False
         self._events: list[dict] = []
-        self._external_force = 0.0
+        self._push = 0.0
 
     def _check_speed(self, v: float) -> float:
         v = _finite("target speed v*", v)
@@ -272,9 +277,8 @@ class BLIPMWalkEnv(MujocoEnv):
         self._target_speed = self._check_speed(v)
 
     # --- reset -----------------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        self._options = check_options(options, self._reset_options)
-        return super().reset(seed=seed, options=options)
+    def _read_options(self, options: dict) -> None:
+        self._options = options
 
     def reset_model(self) -> np.ndarray:
         options = self._options
@@ -286,10 +290,7 @@ class BLIPMWalkEnv(MujocoEnv):
             self._target_speed = self._check_speed(float(rng.uniform(*self._target_speed_range)))
         self._schedule = self._parse_schedule(options.get("speed_schedule", ()))
         self._constant_force = _finite("constant_force", options.get("constant_force", 0.0))
-        if "pushes" in options:
-            self._pushes = _pulses(options["pushes"])
-        elif self._random_pushes:
-            self._pushes = [self._random_push(rng)]
+        self._draw_random_pushes()
         if "initial_state" in options:
             self._set_initial_state(options["initial_state"])
         else:
@@ -307,14 +308,6 @@ class BLIPMWalkEnv(MujocoEnv):
                 raise ValueError(f"speed_schedule entries are (time, v*), got {item!r}") from None
             out.append((_finite("schedule time", time), self._check_speed(speed)))
         return sorted(out)
-
-    def _random_push(self, rng: np.random.Generator) -> ForcePulse:
-        return ForcePulse(
-            magnitude=float(rng.uniform(*self._push_range_bw)) * self.params.weight,
-            direction=float(rng.choice((-1.0, 1.0))),
-            duration=float(rng.uniform(*self._push_duration_range)),
-            onset=float(rng.uniform(*self._push_onset_range)),
-        )
 
     def _default_initial_state(self, rng: np.random.Generator) -> None:
         noise = self._reset_noise_scale
@@ -464,10 +457,8 @@ class BLIPMWalkEnv(MujocoEnv):
                 self._fell = True
                 self._event("fall", x=x, v=v)
                 return
-        external = self._constant_force
-        for push in self._pushes:
-            external += push.force_at(t)
-        self._external_force = external
+        self._push = self.push_force(t)
+        external = self._constant_force + self._push
         if self._phase == SINGLE:
             self._set_leg_spring(*single_support_spring(p, self._feet[self._stance]))
             self._set_stance_hinge(self._stance, x, v)
@@ -548,7 +539,7 @@ class BLIPMWalkEnv(MujocoEnv):
             "feet": (self._feet[0], self._feet[1]),
             "x_now": x_now,
             "L_step": step,
-            "external_force": self._external_force,
+            **self._push_info(self._push),
             "fell": self._fell,
             "events": list(self._events),
         }
@@ -575,32 +566,39 @@ class BLIPMStandEnv(BLIPMWalkEnv):
     Same model, action, observation, events and info as :class:`BLIPMWalkEnv`, with v* fixed at
     0: the model starts standing in double support with the feet ``stance_length`` apart
     (default 0.9 m), the mass near mid-stance; swaying about mid-stance counts as standing
-    (Sec. II). One random push per episode (``push_range_bw`` default (0, 1.5) body weights,
-    duration 0.1 s, onset in (0.5, 3) s) unless ``options["pushes"]`` gives them exactly.
+    (Sec. II). One random push per episode (``push_magnitude_range`` default (0, 735.75) N, i.e.
+    (0, 1.5) bw of the MJCF's m g = 490.5 N; duration 0.1 s, onset in (0.5, 3) s) unless
+    ``options["push"]`` gives them exactly.
 
     ## Rewards
     ``healthy_reward - speed_cost_weight * v_now^2`` per step.
 
     ## Episode End
     Terminated on a fall; truncated by ``max_episode_steps`` (``BLIPMStand-v0``: 1000 steps =
-    10 s). Reset options: ``pushes``, ``constant_force``, ``initial_state``.
+    10 s). Reset options: ``push``, ``random_pushes``, ``constant_force``, ``initial_state``.
     """
 
-    _reset_options = ("pushes", "constant_force", "initial_state")
+    RESET_OPTIONS = ("constant_force", "initial_state")
 
     def __init__(
         self,
-        push_range_bw: tuple[float, float] = (0.0, 1.5),
+        push_magnitude_range: tuple[float, float] = (0.0, 1.5 * WEIGHT),
         push_duration_range: tuple[float, float] = (0.1, 0.1),
         push_onset_range: tuple[float, float] = (0.5, 3.0),
         **kwargs,
     ):
-        for name in ("target_speed_range",):
-            if name in kwargs:
-                raise ValueError(f"BLIPMStandEnv has no argument {name!r}: v* is 0")
+        if "target_speed_range" in kwargs:
+            raise ValueError("BLIPMStandEnv has no argument 'target_speed_range': v* is 0")
         super().__init__(
             target_speed_range=(0.0, 0.0),
-            push_range_bw=push_range_bw,
+            push_magnitude_range=push_magnitude_range,
+            push_duration_range=push_duration_range,
+            push_onset_range=push_onset_range,
+            **kwargs,
+        )
+        EzPickle.__init__(
+            self,
+            push_magnitude_range=push_magnitude_range,
             push_duration_range=push_duration_range,
             push_onset_range=push_onset_range,
             **kwargs,

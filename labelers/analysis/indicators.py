@@ -180,9 +180,7 @@ class Indicators:
 
     def margins(self, x: float, xdot: float) -> StateMargins:
         """XCoM, MOS, MOS' and eMOS of the COM state ``(x, xdot)`` (signs: module docstring)."""
-        x, xdot = float(x), float(xdot)
-        if not (np.isfinite(x) and np.isfinite(xdot)):
-            raise ValueError(f"the COM state must be finite, got x = {x}, xdot = {xdot}")
+        x, xdot = check_state(x, xdot)
         for name, fit in (("upper", self.upper), ("lower", self.lower)):
             if not fit.slope < 0:
                 raise ValueError(
@@ -232,6 +230,14 @@ class Indicators:
                 "side": m.side,
             },
         }
+
+
+def check_state(x: float, xdot: float) -> tuple[float, float]:
+    """The COM state ``(x, xdot)`` as floats; a ValueError unless both are finite."""
+    x, xdot = float(x), float(xdot)
+    if not (np.isfinite(x) and np.isfinite(xdot)):
+        raise ValueError(f"the COM state must be finite, got x = {x}, xdot = {xdot}")
+    return x, xdot
 
 
 def _pick(front_margin: float, rear_margin: float, front: bool) -> tuple[float, str]:

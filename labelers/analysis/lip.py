@@ -12,7 +12,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
+
+from bobgym.models import custom_numeric
 
 
 @dataclass(frozen=True)
@@ -67,11 +70,8 @@ def lip_boundary(x: np.ndarray | float, p: LipParams) -> tuple[np.ndarray, np.nd
     return np.where(inside, vmin, np.nan), np.where(inside, vmax, np.nan)
 
 
-def lip_params_from_model(model) -> LipParams:  # noqa: ANN001 - mujoco.MjModel
+def lip_params_from_model(model: mujoco.MjModel) -> LipParams:
     """LIP parameters of the footed-LIP MJCF (COM body height, gravity, foot, friction)."""
-    import mujoco
-
-    from bobgym.models import custom_numeric
 
     com = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "com")
     if com < 0:

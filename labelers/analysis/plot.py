@@ -3,10 +3,22 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:
+    import matplotlib.axes
+    import matplotlib.figure
+
+#: colour and marker of each model's points (others: :data:`OTHER`)
 STYLE = {"segmented": ("tab:red", "o"), "flat": ("tab:blue", "s"), "lip": ("tab:green", "^")}
+OTHER = ("tab:gray", "x")
+
+
+def style(model: str) -> tuple[str, str]:
+    """Colour and marker of ``model``'s points."""
+    return STYLE.get(model, OTHER)
 
 
 def plot_bob(results: dict | list[dict], path: Path) -> None:
@@ -27,7 +39,7 @@ def plot_bob(results: dict | list[dict], path: Path) -> None:
     ax.plot(xs, vmax, "k--", lw=1, label="LIP analytic (Eq. 15 + friction)")
     ax.plot(xs, vmin, "k--", lw=1)
     for res in results:
-        color, marker = STYLE.get(res["model"], ("tab:gray", "x"))
+        color, marker = style(res["model"])
         for key in ("v_max", "v_min"):
             pts = sorted((p["x"], p[key]) for p in res["points"] if p[key] is not None)
             if pts:
@@ -43,7 +55,9 @@ def plot_bob(results: dict | list[dict], path: Path) -> None:
     save_state_plane(fig, ax, path, "COM x (m)", "COM x-velocity (m/s)")
 
 
-def save_state_plane(fig, ax, path: Path, xlabel: str, ylabel: str) -> None:  # noqa: ANN001
+def save_state_plane(
+    fig: matplotlib.figure.Figure, ax: matplotlib.axes.Axes, path: Path, xlabel: str, ylabel: str
+) -> None:
     """Label, legend and grid an (x, xdot) axes, write the figure to ``path`` and close it."""
     import matplotlib.pyplot as plt
 

@@ -8,19 +8,20 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-import mujoco
-
+from bobgym import catalogue
+from bobgym.labelers import DEFAULT_SPACING
 from bobgym.labelers.analysis.indicators import Boundary, Indicators, from_boundary, lip_closed_form
 from bobgym.labelers.analysis.plot import plot_bob
 from bobgym.labelers.analysis.report_plots import plot_fits, plot_recoveries
+from bobgym.labelers.bob import default_y
 from bobgym.labelers.trajectory import Recovery
 from bobgym.models import load_model
+from bobgym.models.posture import home_com
 
-#: models of the report, in the paper's order; the whole-body ones have recoveries (Fig. 7)
-MODELS = ("segmented", "flat", "lip")
-WHOLE_BODY = ("segmented", "flat")
-#: the embedded BoB sampling: x~ spacing and COM height y~ (m), as in the paper
-SPACING, Y = 0.02, 1.12
+#: models of the report, in the catalogue's (the paper's) order; the whole-body ones have
+#: recoveries (Fig. 7). Their BoBs are sampled at DEFAULT_SPACING and each model's lip_y0.
+MODELS = tuple(catalogue.model_names(bob=True))
+WHOLE_BODY = tuple(catalogue.model_names(family=catalogue.WHOLE_BODY, bob=True))
 FIGURES = {"fig6": "fig6_bob.png", "fig7": "fig7_recoveries.png", "fig8": "fig8_fits.png"}
 CLOSED = "lip (closed form)"
 
@@ -53,12 +54,8 @@ TABLE2 = (
 
 
 def home_x(model_name: str) -> float:
-    """COM x of the model's home keyframe (the BoB grid's anchor x0)."""
-    model = load_model(model_name)
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, 0)
-    mujoco.mj_forward(model, data)
-    return float(data.subtree_com[0][0])
+    """COM x of the model's home posture (the BoB grid's anchor x0)."""
+    return float(home_com(load_model(model_name))[0])
 
 
 def home_recoveries(model_name: str, recoveries: list[Recovery]) -> list[Recovery]:
@@ -70,7 +67,7 @@ def home_recoveries(model_name: str, recoveries: list[Recovery]) -> list[Recover
         if not cands:
             raise ValueError(f"the {model_name} BoB has no valid {direction} recovery to plot")
         best = min(cands, key=lambda r: abs(r.x - x0))
-        if abs(best.x - x0) > SPACING / 2:
+        if abs(best.x - x0) > DEFAULT_SPACING / 2:
             raise ValueError(
                 f"the {model_name} BoB has no valid {direction} point at the home x {x0:.4f} m "
                 f"(nearest {best.x:.4f} m)"
@@ -79,7 +76,9 @@ def home_recoveries(model_name: str, recoveries: list[Recovery]) -> list[Recover
     return out
 
 
-def _table(rows, columns: dict[str, dict], fmt: dict[str, str]) -> list[str]:  # noqa: ANN001
+def _table(
+    rows: tuple[tuple[str, str, str, str], ...], columns: dict[str, dict], fmt: dict[str, str]
+) -> list[str]:
     head = "| indicator | definition | unit | " + " | ".join(columns) + " |"
     lines = [head, "|" + "---|" * (3 + len(columns))]
     for key, symbol, definition, unit in rows:
@@ -186,6 +185,7 @@ def _markdown(
     sources: dict[str, str],
 ) -> str:
     lip = indicators["lip"].lip
+    y = " / ".join(sorted({str(default_y(m)) for m in MODELS}))  # the models' lip_y0
     src = "\n".join(f"- `{m}`: {sources[m]}" for m in MODELS)
     rec = "\n".join(
         f"| {r.model} | {r.direction} | {r.x:.4f} | {r.value:.4f} | "
@@ -202,7 +202,7 @@ def _markdown(
     return f"""# State-space report: Boundaries of Balance and balance indicators
 
 Analogs of Figs. 6-8 and Tables 1-2 of Mummolo, Akbas & Carbone (2021), "State-Space
-Characterization of Balanced Regions". BoBs sampled at x~ = x0 + k {SPACING} m, y~ = {Y} m.
+Characterization of Balanced Regions". BoBs sampled at x~ = x0 + k {DEFAULT_SPACING} m, y~ = {y} m.
 Lengths in m, velocities in m/s, slopes in 1/s. Foot edges for every model: heel
 {lip.heel:.3f} m (-hl), toe {lip.toe:.3f} m (fl - hl, the mode-1 COP limit). Equivalent LIP:
 y0 = {lip.y0} m, omega = {lip.omega:.4f} 1/s, mu = {lip.mu}. Margins are signed so that

@@ -7,14 +7,20 @@ Stick figures are drawn from MuJoCo's forward kinematics (``mj_kinematics``) of 
 from __future__ import annotations
 
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from bobgym.labelers.analysis.indicators import Boundary, Indicators
-from bobgym.labelers.analysis.plot import STYLE
+from bobgym.labelers.analysis.plot import style
 from bobgym.labelers.trajectory import Recovery
 from bobgym.models import load_model
+
+if TYPE_CHECKING:
+    import matplotlib.axes
+    import matplotlib.figure
 
 #: times (s) of the stick-figure snapshots, denser early where the push is absorbed
 SNAPSHOT_TIMES = (0.0, 0.1, 0.2, 0.35, 0.6, 1.0, 1.6, 3.0)
@@ -23,7 +29,7 @@ STRIP_STEP = 0.7
 PUSH = {"max": "forward push (v_max)", "min": "backward push (v_min)"}
 
 
-def _pyplot():
+def _pyplot() -> ModuleType:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -59,7 +65,7 @@ def snapshot_indices(t: np.ndarray, times: tuple[float, ...] = SNAPSHOT_TIMES) -
     return sorted(set(idx))
 
 
-def _strip(ax, model: mujoco.MjModel, rec: Recovery, color: str) -> None:  # noqa: ANN001
+def _strip(ax: matplotlib.axes.Axes, model: mujoco.MjModel, rec: Recovery, color: str) -> None:
     for k, i in enumerate(snapshot_indices(rec.t)):
         dx = k * STRIP_STEP
         for name, pts in stick_figure(model, rec.qpos[i]).items():
@@ -90,7 +96,7 @@ def plot_recoveries(recoveries: list[Recovery], foot: tuple[float, float], path:
         squeeze=False,
     )
     for (ax_t, ax_s), rec in zip(axes, recoveries):
-        color = STYLE[rec.model][0]
+        color = style(rec.model)[0]
         ax_t.plot(rec.t, rec.com[:, 0], "o", ms=2.5, color=color, label="COM x")
         ax_t.plot(rec.t, rec.cop, "+", ms=4, color="tab:orange", label="COP x")
         for edge in foot:
@@ -110,13 +116,15 @@ def plot_recoveries(recoveries: list[Recovery], foot: tuple[float, float], path:
     _save(fig, path, plt)
 
 
-def plot_fits(boundaries: dict[str, Boundary], indicators: dict[str, Indicators], path: Path):
+def plot_fits(
+    boundaries: dict[str, Boundary], indicators: dict[str, Indicators], path: Path
+) -> None:
     """One panel per model: BoB samples and the least-squares lines of both segments."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(boundaries), figsize=(5 * len(boundaries), 4.2), squeeze=False)
     for ax, (name, b) in zip(axes[0], boundaries.items()):
         ind = indicators[name]
-        color, marker = STYLE.get(name, ("tab:gray", "x"))
+        color, marker = style(name)
         for v, fit, label in ((b.v_max, ind.upper, "upper"), (b.v_min, ind.lower, "lower")):
             ax.plot(b.x, v, marker, ms=3, color=color, alpha=0.6)
             xs = np.array(fit.x_range)
@@ -138,7 +146,7 @@ def plot_fits(boundaries: dict[str, Boundary], indicators: dict[str, Indicators]
     _save(fig, path, plt)
 
 
-def _save(fig, path: Path, plt) -> None:  # noqa: ANN001
+def _save(fig: matplotlib.figure.Figure, path: Path, plt: ModuleType) -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -24,10 +24,10 @@ from bobgym.labelers.ocp.transcription import BobProblem, Constraints
 class LipProblem(BobProblem):
     """One-DOF (``lip_x``) BoB problem of the footed LIP; the foot is fixed flat (mode 1)."""
 
-    name = "lip"
     nv = 1
 
     def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
         self.params = lip_params_from_model(model)
         self.foot = FootParams.from_model(model)
         rb = RigidBodyModel(model)
@@ -102,6 +102,3 @@ class LipProblem(BobProblem):
         vs = -w * (x - target) * np.exp(-w * t)
         acc = w**2 * (x - target) * np.exp(-w * t)
         return np.column_stack([xs, vs, acc]).ravel()
-
-    def home_x(self) -> float:
-        return 0.0

@@ -19,28 +19,21 @@ from __future__ import annotations
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
+import mujoco
 import numpy as np
 
+from bobgym.labelers.ocp import ipopt_options
 from bobgym.labelers.ocp.compiled import compiled
+from bobgym.models.posture import home_com
 
 DIRECTIONS = {"max": 1.0, "min": -1.0}
 JOINT_RANGE_TOL = 1e-4  # rad, re-check tolerance on the joint ranges between knots
 JOINT_RANGE_MARGIN = 5e-4  # rad, the NLP keeps the knots this far inside the joint ranges
-#: IPOPT options of a warm start from a neighbouring solution and its multipliers
-WARM_START = {
-    "ipopt.warm_start_init_point": "yes",
-    "ipopt.mu_init": 1e-4,
-    "ipopt.warm_start_bound_push": 1e-6,
-    "ipopt.warm_start_bound_frac": 1e-6,
-    "ipopt.warm_start_slack_bound_push": 1e-6,
-    "ipopt.warm_start_slack_bound_frac": 1e-6,
-    "ipopt.warm_start_mult_bound_push": 1e-6,
-}
-#: and from a neighbouring BoB point's solution: the adaptive barrier update takes 5-20x fewer
-#: iterations there than the monotone one (but stalls after a cold start's restricted stage)
-NEIGHBOUR = {"ipopt.mu_strategy": "adaptive"}
+
+Pair = tuple[np.ndarray, np.ndarray]  # lower and upper bounds, or IPOPT's (lam_x, lam_g)
 
 
 @dataclass
@@ -75,7 +68,7 @@ class Constraints:
     def stacked(self) -> ca.SX:
         return ca.vertcat(*self.expr) if self.expr else ca.SX(0, 1)
 
-    def nlp_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+    def nlp_bounds(self) -> Pair:
         """Bounds the NLP imposes: tightened by the margins."""
         m = np.array(self.margin)
         return np.array(self.lb) + m, np.array(self.ub) - m
@@ -84,7 +77,7 @@ class Constraints:
 class BobProblem(ABC):
     """What a model contributes to the BoB optimisation (see :class:`Transcription`)."""
 
-    name: str
+    model: mujoco.MjModel
     nv: int
     horizon: float = 3.0
 
@@ -105,20 +98,25 @@ class BobProblem(ABC):
         """``[x_C, y_C, xd_C, yd_C]`` in paper axes."""
 
     @abstractmethod
-    def q_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+    def q_bounds(self) -> Pair:
         """Simple bounds on ``q`` (joint ranges; +-inf for the floating base)."""
 
     @abstractmethod
     def guess(self, x: float, y: float, times: np.ndarray) -> np.ndarray:
         """Initial guess of the decision vector (knot ``q, qd, qdd`` at ``times``)."""
 
-    def pinned_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+    def pinned_bounds(self) -> Pair | None:
         """Tighter ``q`` bounds for the first stage of a cold start (None: single stage)."""
         return None
 
-    @abstractmethod
     def home_x(self) -> float:
-        """COM x of the home (rest) posture: the lean rule's reference."""
+        """COM x of the model's home posture (:func:`~bobgym.models.posture.home_com`): the
+        BoB grid's anchor and the lean rule's reference."""
+        return float(home_com(self.model)[0])
+
+    def lean_sign(self, x: float) -> float:
+        """The lean rule: +1 (trunk pitched forward) for a COM x at or ahead of home, else -1."""
+        return 1.0 if x >= self.home_x() else -1.0
 
 
 @dataclass
@@ -133,7 +131,7 @@ class PointResult:
     violation: float  # re-check: max violation / tolerance (<= 1 passes)
     worst: str  # name of the worst re-checked constraint
     w: np.ndarray  # decision vector (for warm starts and the trajectory file)
-    multipliers: tuple[np.ndarray, np.ndarray] | None = None  # (lam_x, lam_g) for warm starts
+    multipliers: Pair | None = None  # (lam_x, lam_g) for warm starts
 
 
 class Transcription:
@@ -143,7 +141,8 @@ class Transcription:
     part of the horizon, where the extreme initial velocity is arrested. With
     ``block_derivatives`` IPOPT gets the constraint Jacobian and the exact Lagrangian Hessian
     assembled from compiled per-point blocks (:meth:`_jacobian`, :meth:`_hessian`) instead of
-    CasADi's sweeps over the whole graph: 2x and 20x faster for the whole-body models.
+    CasADi's sweeps over the whole graph: 2x and 20x faster for the whole-body models. IPOPT's
+    options are those of :mod:`~bobgym.labelers.ocp.ipopt_options`, ``ipopt`` merged last.
     """
 
     def __init__(
@@ -169,15 +168,37 @@ class Transcription:
         self.h = np.diff(self.t)
         self.substeps = recheck_substeps
         self.interior_points = interior_points
+        self._point_functions()
+        # The NLP is an MX graph of calls to the SX functions of one point, mapped over the knots:
+        # it builds in well under a second whatever the model size (``expand`` inlines it as SX,
+        # which evaluates faster for small models).
         nv = problem.nv
+        w = ca.MX.sym("w", 3 * nv * (self.n + 1))
+        knots = ca.reshape(w, 3 * nv, self.n + 1)  # one column (q, qd, qdd) per knot
+        states = knots[:nv, :], knots[nv : 2 * nv, :], knots[2 * nv :, :]
+        par = ca.MX.sym("par", 4)  # x, y, lean sign, direction (+1 max, -1 min)
+        g = self._constraints(knots, states, par)
+        objective = self._objective(w, states, par, regularization)
+        nlp = {"x": w, "p": par, "f": objective, "g": ca.vertcat(*g)}
+        extra = dict(ipopt or {})
+        if block_derivatives:
+            extra.update(jac_g=self._jacobian(w, par, g), hess_lag=self._hessian(regularization))
+        self._nlp = nlp
+        self._options = ipopt_options.base(max_iter, tol, expand, extra)
+        self.solver = ca.nlpsol("bob", "ipopt", nlp, self._options)
+        self._solvers: dict[str, ca.Function] = {}
+
+    def _point_functions(self) -> None:
+        """The problem's constraints and COM state at one point as SX functions of
+        ``(q, qd, qdd)``, with their bounds, tolerances and names, and the NLP's bounds on ``w``."""
+        problem, nv = self.problem, self.problem.nv
         q, qd, qdd = ca.SX.sym("q", nv), ca.SX.sym("qd", nv), ca.SX.sym("qdd", nv)
         pc = problem.path(q, qd, qdd)
         # common-subexpression elimination shrinks the model expressions (and their Hessians) ~7x
         self._path = ca.Function("path", [q, qd, qdd], [ca.cse(pc.stacked())])
-        self.path_lb = np.array(pc.lb)
-        self.path_ub = np.array(pc.ub)
+        self.path_lb, self.path_ub = np.array(pc.lb), np.array(pc.ub)
         self.path_tol = np.array(pc.tol)
-        path_nlp_lb, path_nlp_ub = pc.nlp_bounds()
+        self._path_nlp_bounds = pc.nlp_bounds()
         self.path_names = pc.names
         self._com = ca.Function("com", [q, qd], [ca.cse(problem.com_state(q, qd))])
         pin = ca.SX.sym("pin", 3)
@@ -188,69 +209,59 @@ class Transcription:
         self.ic_lb, self.ic_ub, self.ic_tol = np.array(ic.lb), np.array(ic.ub), np.array(ic.tol)
         self.fc_lb, self.fc_ub, self.fc_tol = np.array(fc.lb), np.array(fc.ub), np.array(fc.tol)
         lbq, ubq = problem.q_bounds()
-        lbq_nlp, ubq_nlp = lbq + JOINT_RANGE_MARGIN, ubq - JOINT_RANGE_MARGIN
+        self.limited = np.flatnonzero(np.isfinite(lbq) | np.isfinite(ubq))  # joints with ranges
+        self._q_nlp_bounds = (lbq + JOINT_RANGE_MARGIN, ubq - JOINT_RANGE_MARGIN)
+        self.lbw, self.ubw = self._bounds(*self._q_nlp_bounds)
 
-        # The NLP is an MX graph of calls to the SX functions above, mapped over the knots: it
-        # builds in well under a second whatever the model size (``expand`` inlines it as SX,
-        # which evaluates faster for small models).
-        n1 = self.n + 1
-        w = ca.MX.sym("w", 3 * nv * n1)
-        mat = ca.reshape(w, 3 * nv, n1)
-        qs, qds, qdds = mat[:nv, :], mat[nv : 2 * nv, :], mat[2 * nv :, :]
-        par = ca.MX.sym("par", 4)  # x, y, lean sign, direction (+1 max, -1 min)
+    def _constraints(
+        self, knots: ca.MX, states: tuple[ca.MX, ca.MX, ca.MX], par: ca.MX
+    ) -> list[ca.MX]:
+        """The NLP's constraints, in the order :meth:`_jacobian` and :meth:`_hessian` assemble
+        them: the knot equations (velocities, positions), the path constraints at the knots, per
+        interior point of every interval its path constraints and joint ranges (the spline
+        evaluated exactly), then the initial and final constraints. ``states``: the knots'
+        ``(q, qd, qdd)`` rows. Sets ``lbg`` and ``ubg``."""
+        nv, n, n1 = self.problem.nv, self.n, self.n + 1
+        qs, qds, qdds = states
         h = ca.repmat(ca.DM(self.h).T, nv, 1)
         a0, a1 = qdds[:, :-1], qdds[:, 1:]
         g = [
             ca.vec(qds[:, 1:] - qds[:, :-1] - h * (a0 + a1) / 2),
             ca.vec(qs[:, 1:] - qs[:, :-1] - h * qds[:, :-1] - h**2 * (2 * a0 + a1) / 6),
         ]
-        lbg = [0.0] * 2 * nv * self.n
-        ubg = [0.0] * 2 * nv * self.n
+        lbg = [np.zeros(2 * nv * n)]
+        ubg = [np.zeros(2 * nv * n)]
+        path_lb, path_ub = self._path_nlp_bounds
         g.append(ca.vec(self._path.map(n1)(qs, qds, qdds)))
-        lbg += list(np.tile(path_nlp_lb, n1))
-        ubg += list(np.tile(path_nlp_ub, n1))
-        # optionally also at interior points of every interval (the spline evaluated exactly)
-        self.limited = np.flatnonzero(np.isfinite(lbq) | np.isfinite(ubq))  # joints with ranges
-        for j in range(1, interior_points + 1):
-            zi = self._interior(mat, j / (interior_points + 1))
+        lbg.append(np.tile(path_lb, n1))
+        ubg.append(np.tile(path_ub, n1))
+        lbq, ubq = self._q_nlp_bounds
+        for j in range(1, self.interior_points + 1):
+            zi = self._interior(knots, j / (self.interior_points + 1))
             qi, vi, ai = zi[:nv, :], zi[nv : 2 * nv, :], zi[2 * nv :, :]
-            g.append(ca.vec(self._path.map(self.n)(qi, vi, ai)))
-            lbg += list(np.tile(path_nlp_lb, self.n))
-            ubg += list(np.tile(path_nlp_ub, self.n))
+            g.append(ca.vec(self._path.map(n)(qi, vi, ai)))
+            lbg.append(np.tile(path_lb, n))
+            ubg.append(np.tile(path_ub, n))
             g.append(ca.vec(qi[self.limited, :]))
-            lbg += list(np.tile(lbq_nlp[self.limited], self.n))
-            ubg += list(np.tile(ubq_nlp[self.limited], self.n))
+            lbg.append(np.tile(lbq[self.limited], n))
+            ubg.append(np.tile(ubq[self.limited], n))
         g.append(self._ic(qs[:, 0], qds[:, 0], qdds[:, 0], par[:3]))
         g.append(self._fc(qs[:, -1], qds[:, -1], qdds[:, -1]))
-        lbg += ic.lb + fc.lb
-        ubg += ic.ub + fc.ub
+        lbg += [self.ic_lb, self.fc_lb]
+        ubg += [self.ic_ub, self.fc_ub]
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        return g
+
+    def _objective(
+        self, w: ca.MX, states: tuple[ca.MX, ca.MX, ca.MX], par: ca.MX, regularization: float
+    ) -> ca.MX:
+        """Minus the initial COM x-velocity in ``par``'s direction, plus the acceleration
+        regularisation; keeps that velocity as the function ``_v0`` of ``w``."""
+        qs, qds, qdds = states
         v0 = self._com(qs[:, 0], qds[:, 0])[2]
         reg = regularization * ca.sum2(ca.sum1(qdds[:, :-1] ** 2) * ca.DM(self.h).T)
-        objective = -par[3] * v0 + reg
         self._v0 = ca.Function("v0", [w], [v0])
-        inf = np.full(nv, np.inf)
-        self.lbw = np.tile(np.concatenate([lbq_nlp, -inf, -inf]), n1)
-        self.ubw = np.tile(np.concatenate([ubq_nlp, inf, inf]), n1)
-        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
-        nlp = {"x": w, "p": par, "f": objective, "g": ca.vertcat(*g)}
-        if block_derivatives:
-            ipopt = {
-                **(ipopt or {}),
-                "jac_g": self._jacobian(w, par, g),
-                "hess_lag": self._hessian(regularization),
-            }
-        opts = {
-            "expand": expand,
-            "print_time": False,
-            "ipopt.print_level": 0,
-            "ipopt.max_iter": max_iter,
-            "ipopt.tol": tol,
-            "ipopt.sb": "yes",
-            **(ipopt or {}),
-        }
-        self.solver = ca.nlpsol("bob", "ipopt", nlp, opts)
-        self._nlp_opts = (nlp, opts)
-        self._solvers: dict[str, ca.Function] = {}
+        return -par[3] * v0 + reg
 
     def _jacobian(self, w: ca.MX, par: ca.MX, g: list[ca.MX]) -> ca.Function:
         """Constraints and their Jacobian, assembled from per-point blocks.
@@ -381,7 +392,8 @@ class Transcription:
         _, q, qd, qdd = self.spline(w, self.substeps)
         out: dict[str, float] = {}
 
-        def record(names: list[str], vals: np.ndarray, lo, hi, tol) -> None:  # noqa: ANN001
+        def record(names: list[str], vals: np.ndarray, lo: Any, hi: Any, tol: Any) -> None:
+            """Fold in the worst ratio of each row of ``vals`` (bounds: arrays or floats)."""
             ratio = np.max(np.maximum(lo - vals, vals - hi) / tol, axis=1)
             for name, r in zip(names, ratio):
                 out[name] = max(out.get(name, -np.inf), float(r))
@@ -439,8 +451,7 @@ class Transcription:
         """
         if direction not in DIRECTIONS:
             raise ValueError(f"direction must be 'max' or 'min', not {direction!r}")
-        lean = 1.0 if x >= self.problem.home_x() else -1.0
-        par = np.array([x, y, lean, DIRECTIONS[direction]])
+        par = np.array([x, y, self.problem.lean_sign(x), DIRECTIONS[direction]])
         if w0 is None:
             w0 = self.problem.guess(x, y, self.t)
             pinned = self.problem.pinned_bounds()
@@ -463,8 +474,7 @@ class Transcription:
         acceleration regularisation as objective. ``value`` is the initial COM x-velocity."""
         nv = self.problem.nv
         com = np.array(self._com(q0, qd0)).ravel()
-        lean = 1.0 if com[0] >= self.problem.home_x() else -1.0
-        par = np.array([com[0], com[1], lean, 0.0])
+        par = np.array([com[0], com[1], self.problem.lean_sign(com[0]), 0.0])
         lbw, ubw = self.lbw.copy(), self.ubw.copy()
         lbw[: 2 * nv] = ubw[: 2 * nv] = np.concatenate([q0, qd0])
         w0 = np.array(w0, dtype=float)
@@ -475,14 +485,11 @@ class Transcription:
     def _warm_solver(self, kind: str) -> ca.Function:
         """IPOPT warm-started with the monotone ('restart') or adaptive ('neighbour') barrier."""
         if kind not in self._solvers:
-            nlp, opts = self._nlp_opts
-            extra = NEIGHBOUR if kind == "neighbour" else {}
-            self._solvers[kind] = ca.nlpsol(
-                f"bob_{kind}", "ipopt", nlp, {**opts, **WARM_START, **extra}
-            )
+            options = ipopt_options.warm(self._options, kind)
+            self._solvers[kind] = ca.nlpsol(f"bob_{kind}", "ipopt", self._nlp, options)
         return self._solvers[kind]
 
-    def _bounds(self, lbq: np.ndarray, ubq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _bounds(self, lbq: np.ndarray, ubq: np.ndarray) -> Pair:
         """Decision-vector bounds with the given ``q`` bounds at every knot."""
         inf = np.full(self.problem.nv, np.inf)
         n1 = self.n + 1
@@ -491,7 +498,15 @@ class Transcription:
             np.tile(np.concatenate([ubq, inf, inf]), n1),
         )
 
-    def _run(self, solver, par, w0, multipliers, bounds) -> tuple:  # noqa: ANN001
+    def _run(
+        self,
+        solver: ca.Function,
+        par: np.ndarray,
+        w0: np.ndarray,
+        multipliers: Pair | None,
+        bounds: Pair | None,
+    ) -> tuple[np.ndarray, Pair, str, float, int]:
+        """One IPOPT run: ``(w, (lam_x, lam_g), return status, seconds, iterations)``."""
         lbw, ubw = bounds if bounds is not None else (self.lbw, self.ubw)
         args = dict(x0=w0, p=par, lbx=lbw, ubx=ubw, lbg=self.lbg, ubg=self.ubg)
         if multipliers is not None:
@@ -504,7 +519,10 @@ class Transcription:
         lam = (np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel())
         return w, lam, stats.get("return_status", "unknown"), dt, int(stats.get("iter_count", -1))
 
-    def _result(self, par, w, lam, ret, dt, iters) -> PointResult:  # noqa: ANN001
+    def _result(
+        self, par: np.ndarray, w: np.ndarray, lam: Pair, ret: str, dt: float, iters: int
+    ) -> PointResult:
+        """The re-checked outcome of a run (:meth:`_run`)."""
         v = float(self._v0(w))
         viol, worst = self.recheck(w, par)
         if ret == "Solve_Succeeded":
@@ -563,8 +581,9 @@ def _interior_map(nv: int, h: ca.SX, frac: float) -> ca.SX:
     return ca.jacobian(zi, zz)
 
 
-def _spline_at(q, qd, a0, a1, h, frac):  # noqa: ANN001, ANN202 - numpy or CasADi alike
-    """Position, velocity and acceleration at ``frac`` of an interval of linear acceleration."""
+def _spline_at(q: Any, qd: Any, a0: Any, a1: Any, h: Any, frac: float) -> tuple[Any, Any, Any]:
+    """Position, velocity and acceleration at ``frac`` of an interval of linear acceleration
+    (numpy arrays or CasADi expressions alike)."""
     tau = h * frac
     da = (a1 - a0) / h
     return (

@@ -20,11 +20,13 @@ import casadi as ca
 import mujoco
 import numpy as np
 
-from bobgym.labelers.model.contact import FootParams, cop_limit_surfaces, flat_limits
+from bobgym.labelers.model.contact import FootParams, cop_limit_surfaces, flat_limits, smooth_step
 from bobgym.labelers.model.dynamics import actuated_limits
-from bobgym.labelers.model.stance import StanceModel, pitch, smooth_step
+from bobgym.labelers.model.stance import StanceModel
+from bobgym.labelers.ocp.ipopt_options import QUIET
 from bobgym.labelers.ocp.transcription import JOINT_RANGE_MARGIN, BobProblem, Constraints
 from bobgym.models import custom_numeric
+from bobgym.models.posture import pitch
 
 TOE_SHARE_DELTA = 0.002  # m, smoothness of the COP-on-toe switch
 COP_TOL = 2e-3  # m, re-check tolerance on the COP limits
@@ -32,12 +34,12 @@ COUPLING_EPS = 5e-4  # rad^2, relaxation of q_torso q_hip >= 0 (a degenerate con
 
 
 class WholeBodyProblem(BobProblem):
-    """BoB problem of the whole-body biped MJCF (``segmented`` selects the rocking foot)."""
+    """BoB problem of a whole-body biped MJCF; a jointed ``toe`` makes it the rocking
+    (segmented) foot, else the foot is held flat (mode 1)."""
 
     def __init__(
         self,
         model: mujoco.MjModel,
-        segmented: bool,
         cop_margin: float = 0.0,
         fz_min: float = 0.0,
         friction_margin: float = 0.0,
@@ -52,18 +54,12 @@ class WholeBodyProblem(BobProblem):
         # inside its limits, the normal force above fz_min m g and the friction force
         # friction_margin m g inside the cone
         self.cop_margin, self.fz_min, self.friction_margin = cop_margin, fz_min, friction_margin
-        self.segmented = segmented
-        self.name = "segmented" if segmented else "flat"
-        if segmented and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "toe") < 0:
-            raise ValueError("segmented-foot problem needs a 'toe' joint in the model")
-        self.stance = StanceModel(model, rocking=segmented)
+        self.segmented = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "toe") >= 0
+        self.stance = StanceModel(model, rocking=self.segmented)
         self.nv = self.stance.nr
         self.foot = FootParams.from_model(model)
         self.mg = self.stance.rb.total_mass * float(-model.opt.gravity[2])
         self.y_home = custom_numeric(model, "lip_y0")  # paper: home COM height lowered to 1.12
-        data = mujoco.MjData(model)
-        mujoco.mj_forward(model, data)
-        self._home_x = float(data.subtree_com[0][0])  # the whole body's COM
         self.limits = actuated_limits(model)
         self._build()
 
@@ -141,7 +137,7 @@ class WholeBodyProblem(BobProblem):
     def final(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Constraints:
         o = self.quantities(r=q, rd=qd, rdd=qdd)
         c = Constraints()
-        c.add("final com x", o["com"][0] - self._home_x, 0.0, 0.0, tol=1e-5)
+        c.add("final com x", o["com"][0] - self.home_x(), 0.0, 0.0, tol=1e-5)
         c.add("final com y", o["com"][2] - self.y_home, 0.0, 0.0, tol=1e-5)
         c.add("final velocity", qd, 0.0, 0.0, tol=1e-5)
         c.add("final acceleration", qdd, 0.0, 0.0, tol=1e-4)
@@ -176,7 +172,7 @@ class WholeBodyProblem(BobProblem):
     def guess(self, x: float, y: float, times: np.ndarray) -> np.ndarray:
         """A static posture with the COM at ``(x, y)`` easing into the home posture."""
         r_start = self.posture(x, y)
-        r_home = self.posture(self._home_x, self.y_home)
+        r_home = self.posture(self.home_x(), self.y_home)
         s = np.asarray(times) / self.horizon
         # quintic smoothstep over the first half of the horizon, then rest
         u = np.clip(2 * s, 0.0, 1.0)
@@ -200,18 +196,15 @@ class WholeBodyProblem(BobProblem):
         nominal = np.zeros(self.nv)
         nominal[self.index("knee")] = 0.25
         nominal[self.index("ankle")] = -0.1
-        lean = 1.0 if x >= self._home_x else -1.0
-        g = ca.vertcat(lean * o["trunk"], r[self.index("torso")] * r[self.index("hip")])
+        g = ca.vertcat(
+            self.lean_sign(x) * o["trunk"], r[self.index("torso")] * r[self.index("hip")]
+        )
         lbx, ubx = self.q_bounds()
         if self.segmented:  # foot and toe flat
             for name in ("theta1", "toe"):
                 lbx[self.index(name)] = ubx[self.index(name)] = 0.0
         miss = (o["com"][0] - x) ** 2 + (o["com"][2] - y) ** 2
         nlp = {"x": r, "f": 1e4 * miss + 1e-2 * ca.sumsqr(r - nominal), "g": g}
-        opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"}
-        solver = ca.nlpsol("posture", "ipopt", nlp, opts)
+        solver = ca.nlpsol("posture", "ipopt", nlp, QUIET)
         sol = solver(x0=np.clip(nominal, lbx, ubx), lbx=lbx, ubx=ubx, lbg=0, ubg=np.inf)
         return np.array(sol["x"]).ravel()
-
-    def home_x(self) -> float:
-        return self._home_x

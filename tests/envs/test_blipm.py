@@ -1,16 +1,12 @@
-"""bLIPM environments: model parameters, Eq. 3/5/7 against the MuJoCo simulation, events, API."""
+"""bLIPM environments: model parameters, Eq. 3/5/7 against the MuJoCo simulation, events, pushes
+(the API, determinism, pickling and input checks: ``test_conformance.py``)."""
 
 import math
-import os
+import pickle
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
-import bobgym  # noqa: F401  (registers the env ids)
 from bobgym.envs.base import ForcePulse
 from bobgym.envs.blipm import BLIPMStandEnv, BLIPMWalkEnv
 from bobgym.envs.blipm.controller import double_support_energy, total_energy
@@ -67,7 +63,7 @@ def test_eq3_equilibrium_and_sway():
     step = 0.9
     stay = np.array([0.0, 1.0])
     env.reset(
-        seed=0, options={"pushes": [], "initial_state": _double_state(step / 2, 0.0, (0, step))}
+        seed=0, options={"push": [], "initial_state": _double_state(step / 2, 0.0, (0, step))}
     )
     for _ in range(100):
         _, _, terminated, _, info = env.step(stay)
@@ -75,7 +71,7 @@ def test_eq3_equilibrium_and_sway():
     amplitude = 0.05
     env.reset(
         seed=0,
-        options={"pushes": [], "initial_state": _double_state(step / 2 + amplitude, 0, (0, step))},
+        options={"push": [], "initial_state": _double_state(step / 2 + amplitude, 0, (0, step))},
     )
     xs, phases = [], []
     for _ in range(400):  # 4 s
@@ -101,7 +97,7 @@ def test_eq5_energy_change_over_double_support(x_now, x_t, v, fraction):
     env = _env(frame_skip=2000)  # one env step: the lift-off point is fixed at its start
     p = env.params
     step = x_now + x_t
-    env.reset(seed=0, options={"pushes": [], "initial_state": _double_state(x_now, v, (0, step))})
+    env.reset(seed=0, options={"push": [], "initial_state": _double_state(x_now, v, (0, step))})
     d = fraction * (p.x_max - x_now)
     _, _, _, _, info = env.step(np.array([0.0, 2 * fraction - 1]))
     liftoff = next(e for e in info["events"] if e["type"] == "liftoff")
@@ -116,7 +112,7 @@ def test_eq7_energy_change_double_then_single_support():
     env = _env(frame_skip=1)
     p = env.params
     x_now, step, v, d = 0.3, 0.8, 1.2, 0.15
-    env.reset(seed=0, options={"pushes": [], "initial_state": _double_state(x_now, v, (0, step))})
+    env.reset(seed=0, options={"push": [], "initial_state": _double_state(x_now, v, (0, step))})
     fraction = d / (p.x_max - x_now)
     end = p.x_max  # D_max from the hind foot (behind the front foot: no touch-down)
     xs, vs = [x_now], [v]
@@ -146,7 +142,7 @@ def test_mirrored_run_is_the_mirror_image():
             seed=3,
             options={
                 "target_speed": sign * 1.1,
-                "pushes": [ForcePulse(200.0, sign, 0.1, 1.0)],
+                "push": [ForcePulse(200.0, sign, 0.1, 1.0)],
                 "initial_state": dict(state, stance="left"),
             },
         )
@@ -168,7 +164,7 @@ def test_mirrored_run_is_the_mirror_image():
 
 def test_fall_is_detected():
     env = _env(frame_skip=10, swing_torque_limit=5.0)  # too weak to swing the leg in time
-    env.reset(seed=0, options={"target_speed": 1.25, "pushes": []})
+    env.reset(seed=0, options={"target_speed": 1.25, "push": []})
     for _ in range(300):
         _, reward, terminated, truncated, info = env.step(np.array([0.0, 1.0]))
         if terminated:
@@ -185,57 +181,20 @@ def test_touchdown_rules():
     p = env.params
     # behind upright: no touch-down even with the swing leg on target
     state = {"phase": "single", "x": -0.2, "v": 0.3, "feet": (0.0, -0.2 + 0.8 * 0.75)}
-    env.reset(seed=0, options={"pushes": [], "target_speed": 0.3, "initial_state": state})
+    env.reset(seed=0, options={"push": [], "target_speed": 0.3, "initial_state": state})
     _, _, _, _, info = env.step(np.array([2 * 0.6 / p.x_max - 1, 1.0]))
     assert info["phase"] == "single"
     # past upright with the leg within 1 deg of its target: touch-down at once
     state = {"phase": "single", "x": 0.1, "v": 1.0, "feet": (0.0, 0.1 + 0.4)}
-    env.reset(seed=0, options={"pushes": [], "target_speed": 1.0, "initial_state": state})
+    env.reset(seed=0, options={"push": [], "target_speed": 1.0, "initial_state": state})
     _, _, _, _, info = env.step(np.array([2 * 0.4 / p.x_max - 1, 1.0]))
     assert info["phase"] == "double" and info["step_count"] == 1
     assert info["L_step"] == pytest.approx(0.5, abs=1e-3)
 
 
-def test_check_env_both_envs():
-    check_env(BLIPMWalkEnv(), skip_render_check=True)
-    check_env(BLIPMStandEnv(), skip_render_check=True)
-
-
-def test_gym_make_and_render():
-    env = gym.make("BLIPMStand-v0", render_mode="rgb_array", width=160, height=120)
-    env.reset(seed=0)
-    env.step(env.action_space.sample())
-    frame = env.render()
-    assert frame.shape == (120, 160, 3) and frame.std() > 0
-    assert env.spec.max_episode_steps == 1000
-    env.close()
-
-
-def test_same_seed_same_rollout_random_pushes():
-    def rollout(seed):
-        env = BLIPMWalkEnv(push_onset_range=(0.1, 0.5))
-        obs, info = env.reset(seed=seed)
-        out = [obs]
-        for k in range(100):
-            obs, _, terminated, _, _ = env.step(np.array([0.3 * math.sin(k), 0.5]))
-            out.append(obs)
-            if terminated:
-                break
-        return np.array(out)
-
-    np.testing.assert_array_equal(rollout(7), rollout(7))
-    assert not np.array_equal(rollout(7), rollout(8))
-
-
 def test_bad_input_is_a_clear_error():
     env = _env()
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="NaN"):
-        env.step(np.array([np.nan, 0.0]))
-    with pytest.raises(ValueError, match="inf"):
-        env.step(np.array([0.0, np.inf]))
-    with pytest.raises(ValueError, match="shape"):
-        env.step(np.zeros(3))
     with pytest.raises(ValueError, match="out of range"):
         env.reset(options={"target_speed": 7.0})
     with pytest.raises(ValueError, match="out of range"):
@@ -248,3 +207,39 @@ def test_bad_input_is_a_clear_error():
         BLIPMStandEnv().reset(options={"target_speed": 1.0})
     with pytest.raises(ValueError, match="stance_length"):
         BLIPMWalkEnv(stance_length=0.3)
+
+
+def test_push_defaults_are_body_weights_in_newtons():
+    """The paper's pushes are in % bw; the env's are in N, converted with the MJCF's m g."""
+    weight = BLIPMParams.from_model(load_blipm_model()).weight
+    assert weight == pytest.approx(490.5)
+    for cls, bw in ((BLIPMWalkEnv, 0.6), (BLIPMStandEnv, 1.5)):
+        env = cls()
+        assert env.push_schedule.magnitude == (0.0, bw * weight)
+        assert f"{bw * weight:g}".rstrip("0") in cls.__doc__ and env.push_schedule.interval is None
+
+
+def test_one_random_push_per_episode_and_exact_pushes_replace_it():
+    env = BLIPMStandEnv(push_onset_range=(0.1, 0.2))
+    _, info = env.reset(seed=1)
+    assert info["push_force"] == 0.0 and not info["push_active"]
+    (pulse,) = env.pulses
+    assert 0.1 <= pulse.onset <= 0.2 and pulse.duration == 0.1
+    forces = [env.step(np.array([0.0, 1.0]))[4]["push_force"] for _ in range(50)]
+    assert len(env.pulses) == 1
+    assert np.count_nonzero(forces) == 10 and {abs(f) for f in forces if f} == {pulse.magnitude}
+    push = {"magnitude": 100.0, "direction": -1, "duration": 0.05, "onset": 0.0}
+    _, info = env.reset(seed=1, options={"push": push})
+    assert env.pulses == (ForcePulse(100.0, -1.0, 0.05, 0.0),)
+    assert env.step(np.zeros(2))[4]["push_force"] == -100.0
+    env.reset(seed=1, options={"push": []})
+    assert env.pulses == ()
+    env.reset(seed=1, options={"random_pushes": False})
+    assert env.pulses == ()
+
+
+def test_stand_env_pickles_with_its_arguments():
+    env = BLIPMStandEnv(push_magnitude_range=(10.0, 20.0), stance_length=1.0)
+    clone = pickle.loads(pickle.dumps(env))
+    assert clone.push_schedule.magnitude == (10.0, 20.0)
+    assert clone.reset(seed=0)[1]["feet"] == env.reset(seed=0)[1]["feet"] == (-0.5, 0.5)

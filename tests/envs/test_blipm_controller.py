@@ -1,12 +1,10 @@
 """The Parietti-Geyer controller (Eqs. 4-8), steady walking, the Fig. 5 runs and the CLI."""
 
-import json
 import math
 
 import numpy as np
 import pytest
 
-from bobgym.cli import main
 from bobgym.envs.blipm import BLIPMWalkEnv
 from bobgym.envs.blipm.controller import (
     ReactiveBalanceController,
@@ -78,7 +76,7 @@ def _walk(v_target, seconds=15.0):
     env = BLIPMWalkEnv(frame_skip=1, random_pushes=False)
     s = math.copysign(1.0, v_target)
     state = {"phase": "single", "x": 0.0, "v": v_target, "feet": (0.0, -s * P.x_max)}
-    options = {"target_speed": v_target, "pushes": [], "initial_state": dict(state, stance="left")}
+    options = {"target_speed": v_target, "push": [], "initial_state": dict(state, stance="left")}
     return ex.run_controlled(env, seconds, options)
 
 
@@ -105,66 +103,3 @@ def test_controller_action_is_normalised():
     action = controller(obs)
     assert action.shape == (2,) and np.all(np.abs(action) <= 1)
     assert action[1] == 1.0  # single support plans with D = D_max
-
-
-def test_scenario_fig5a():
-    result = ex.scenario()
-    s = result["summary"]
-    assert set(s) == {
-        "fell",
-        "steps_to_stop",
-        "max_backward_speed",
-        "corrective_steps",
-        "final_speed_mean",
-    }
-    assert not s["fell"]
-    assert s["steps_to_stop"] is not None and s["steps_to_stop"] <= 4  # stands after v* = 0
-    assert s["corrective_steps"] is not None  # and again after the -60 % bw push
-    assert s["max_backward_speed"] < -1.0  # the -60 % bw push drives it backward
-    assert s["final_speed_mean"] == pytest.approx(1.5, rel=0.1)
-    kinds = {e["type"] for e in result["events"]}
-    assert {"touchdown", "liftoff", "push", "target_speed"} <= kinds
-    pushes = [e for e in result["events"] if e["type"] == "push"]
-    assert [(e["t"], e["percent_bw"]) for e in pushes] == [(4.5, -60.0), (9.0, 160.0)]
-    uncontrolled = ex.uncontrolled_speed(result["trajectory"], result["mass"])
-    after = result["trajectory"].time > 4.9
-    assert uncontrolled[after][0] == pytest.approx(-0.6 * 9.81 * 0.35, rel=1e-2)  # < -2 m/s
-
-
-def test_push_survival_is_monotone_and_symmetric_coarse():
-    assert ex.survives_standing_push(20.0, None, horizon=3.0)
-    assert not ex.survives_standing_push(1000.0, None, horizon=3.0)
-    for bw in (60.0, 120.0):  # the standing start is symmetric: so is the outcome
-        assert ex.survives_standing_push(bw, 400.0, horizon=3.0) == ex.survives_standing_push(
-            -bw, 400.0, horizon=3.0
-        )
-
-
-def test_bisection_finds_the_threshold():
-    assert ex._bisect(lambda v: v <= 3.3, 0.0, 10.0, 0.01) == pytest.approx(3.3, abs=0.01)
-    assert ex._bisect(lambda v: True, 0.0, 10.0, 0.01) == 10.0
-
-
-def test_grid_scan_reports_no_threshold_above_a_failure():
-    def survives(v):  # not monotone: fails in (30, 50), survives again above
-        return v <= 30.0 or v >= 50.0
-
-    assert ex._bisect(survives, 0.0, 100.0, 0.5) == 100.0  # bisection is fooled
-    assert ex._grid_then_bisect(survives, 20.0, 100.0, 0.5) == pytest.approx(30.0, abs=0.5)
-    assert ex._grid_then_bisect(lambda v: True, 20.0, 100.0, 0.5) == 100.0
-
-
-def test_constant_force_coarse():
-    assert ex.survives_constant_force(0.0, duration=6.0)
-    assert not ex.survives_constant_force(60.0, duration=6.0)
-
-
-def test_cli_scenario_json_and_errors(capsys, tmp_path):
-    plot = tmp_path / "fig5a.png"
-    assert main(["blipm", "scenario", "--json", "--plot", str(plot)]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"summary", "events"} and plot.stat().st_size > 1000
-    assert main(["blipm", "push-sweep", "--torques", "-5"]) == 2
-    assert "positive" in capsys.readouterr().err
-    assert main(["blipm", "constant-force", "--target-speed", "9"]) == 2
-    assert main(["blipm", "nonsense"]) == 2

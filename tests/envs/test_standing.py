@@ -1,29 +1,16 @@
-"""The standing push-recovery envs: API, determinism, physics of pushes, baseline controller."""
-
-import pickle
+"""The standing push-recovery envs: physics of pushes, readouts, the baseline controller (the
+API, determinism, pickling and input checks: ``test_conformance.py``)."""
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
+from bobgym import catalogue
 from bobgym.envs import StandingController
 
-ENV_IDS = ["SegmentedFootStand-v0", "FlatFootStand-v0", "LIPStand-v0"]
-BIPEDS = ["SegmentedFootStand-v0", "FlatFootStand-v0"]
-
-
-def rollout(env, seed, steps, actions=None, options=None):
-    obs, _ = env.reset(seed=seed, options=options)
-    trace = [obs]
-    for i in range(steps):
-        action = env.action_space.sample() * 0.05 if actions is None else actions[i]
-        obs, reward, terminated, truncated, _ = env.step(action)
-        trace.append(np.append(obs, reward))
-        if terminated or truncated:
-            break
-    return trace
+BIPEDS = catalogue.env_ids(family=catalogue.WHOLE_BODY)
+ENV_IDS = BIPEDS + catalogue.env_ids(family=catalogue.LIP)
 
 
 def run_controller(env, options, steps):
@@ -34,54 +21,6 @@ def run_controller(env, options, steps):
         if terminated or truncated:
             return info
     return info
-
-
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_check_env(env_id):
-    env = gym.make(env_id)
-    check_env(env.unwrapped, skip_render_check=True)
-    assert env.spec.max_episode_steps == 1000
-
-
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_same_seed_same_rollout_bit_for_bit(env_id):
-    # random pushes on, so the push schedule's draws are part of what must repeat
-    env_a = gym.make(env_id, push_interval_range=(0.05, 0.1))
-    env_b = gym.make(env_id, push_interval_range=(0.05, 0.1))
-    actions = np.random.default_rng(0).uniform(-0.05, 0.05, (60, env_a.action_space.shape[0]))
-    trace_a = rollout(env_a, 3, 60, actions)
-    trace_b = rollout(env_b, 3, 60, actions)
-    assert len(trace_a) == len(trace_b)
-    for a, b in zip(trace_a, trace_b):
-        np.testing.assert_array_equal(a, b)
-    other = rollout(env_a, 4, 60, actions)
-    assert not all(np.array_equal(a, b) for a, b in zip(trace_a, other))
-
-
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_pickling(env_id):
-    env = gym.make(env_id)
-    clone = pickle.loads(pickle.dumps(env))
-    np.testing.assert_array_equal(env.reset(seed=5)[0], clone.reset(seed=5)[0])
-
-
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_bad_input_gives_clear_errors(env_id):
-    env = gym.make(env_id)
-    env.reset(seed=0)
-    n = env.action_space.shape[0]
-    with pytest.raises(ValueError, match="NaN"):
-        env.step(np.full(n, np.nan))
-    with pytest.raises(ValueError, match="inf"):
-        env.step(np.full(n, np.inf))
-    with pytest.raises(ValueError, match="shape"):
-        env.step(np.zeros(n + 1))
-    with pytest.raises(ValueError, match="unknown reset option"):
-        env.reset(options={"shove": 1})
-    with pytest.raises(ValueError, match="duration"):
-        env.reset(options={"push": {"magnitude": 10, "duration": -1}})
-    with pytest.raises(ValueError, match="push_body"):
-        gym.make(env_id, push_body="elbow")
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -98,16 +37,6 @@ def test_info_and_observation_layout(env_id):
     assert info["ground_reaction"][1] == pytest.approx(env.unwrapped.mass * 9.81, rel=0.05)
     assert -0.081 < info["cop"] < 0.149
     assert obs[slices["contact"]][1::2].sum() == pytest.approx(info["ground_reaction"][1])
-
-
-def test_rgb_array_frame_has_content():
-    env = gym.make("SegmentedFootStand-v0", render_mode="rgb_array", width=160, height=120)
-    env.reset(seed=0)
-    frame = env.render()
-    env.close()
-    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
-    assert frame.std() > 10  # the scene, not a blank image
-    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 50
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -203,18 +132,54 @@ def test_lip_starts_off_centre_when_asked() -> None:
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_lean_range_draws_the_canonical_lean_from_the_seed(env_id):
-    """``lean_range`` spreads the initial COM over the range (seeded), the ``joints`` option wins,
-    and without it the reset draws are those of the default env."""
-    lean = gym.make(env_id, lean_range=(-0.1, 0.1), reset_noise_scale=0.0, random_pushes=False)
-    com = [lean.reset(seed=s)[1]["com"][0] for s in range(8)]
-    again = [lean.reset(seed=s)[1]["com"][0] for s in range(8)]
-    assert com == again and np.ptp(com) > 0.05 and max(np.abs(com)) < 0.11
-    joint = lean.unwrapped.LEAN_JOINT
-    fixed = lean.reset(seed=1, options={"joints": {joint: 0.0}})[1]["com"][0]
-    home = gym.make(env_id, reset_noise_scale=0.0).reset(seed=1)[1]["com"][0]
-    assert fixed == pytest.approx(home, abs=1e-12)
-    np.testing.assert_array_equal(gym.make(env_id).reset(seed=2)[0],
-                                  gym.make(env_id, lean_range=None).reset(seed=2)[0])  # fmt: skip
-    with pytest.raises(ValueError, match="lean_range"):
-        gym.make(env_id, lean_range=(0.1, -0.1))
+def test_public_readouts_match_the_step(env_id):
+    """``measure()`` and ``termination()`` (what replay calls) give what ``step`` reports, and
+    ``torque_limits`` is the MJCF's ``ctrlrange``: an action of +-1 is the limit torque."""
+    env = gym.make(env_id, random_pushes=False).unwrapped
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.ones(env.action_space.shape))
+    state = env.measure()
+    np.testing.assert_array_equal(state["com"], info["com"])
+    np.testing.assert_array_equal(state["grf"], info["ground_reaction"])
+    assert env.termination(state) == info["termination"]
+    lo, hi = env.torque_limits
+    np.testing.assert_array_equal(np.stack([lo, hi], 1), env.model.actuator_ctrlrange)
+    np.testing.assert_array_equal(env.data.ctrl, hi)
+    env.step(-np.ones(env.action_space.shape))
+    np.testing.assert_array_equal(env.data.ctrl, lo)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_random_pushes_come_one_after_another(env_id):
+    """The standing schedule: a new pulse a gap from ``push_interval_range`` after each ends;
+    ``info`` reports the force; an exact ``push`` (even none) or a kick replaces them."""
+    env = gym.make(env_id, push_interval_range=(0.05, 0.1), push_magnitude_range=(1.0, 2.0))
+    controller = StandingController(env)
+    obs, _ = env.reset(seed=0)
+    forces = []
+    for _ in range(100):
+        obs, _, terminated, _, info = env.step(controller(obs))
+        forces.append(info["push_force"])
+        assert info["push_active"] == (info["push_force"] != 0.0)
+    pulses = env.unwrapped.pulses
+    assert len(pulses) >= 4 and all(1.0 <= p.magnitude <= 2.0 for p in pulses)
+    for before, after in zip(pulses, pulses[1:]):
+        assert 0.05 <= after.onset - before.end <= 0.1
+    assert np.count_nonzero(forces) > 20
+    for options in ({"push": []}, {"kick": {"dv": 0.0}}, {"random_pushes": False}):
+        env.reset(seed=0, options=options)
+        for _ in range(30):
+            env.step(np.zeros(env.action_space.shape))
+        assert env.unwrapped.pulses == ()
+
+
+def test_reset_joints_option_is_checked():
+    env = gym.make("SegmentedFootStand-v0")
+    with pytest.raises(ValueError, match="unknown joint 'elbow'"):
+        env.reset(options={"joints": {"elbow": 0.1}})
+    with pytest.raises(ValueError, match="'footx' is the foot"):
+        env.reset(options={"joints": {"footx": 0.1}})
+    with pytest.raises(ValueError, match="push_body"):
+        gym.make("SegmentedFootStand-v0", push_body="elbow")
+    with pytest.raises(ValueError, match="push_interval_range"):
+        gym.make("SegmentedFootStand-v0", push_interval_range=(0.0, 0.0))

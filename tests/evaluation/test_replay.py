@@ -82,8 +82,8 @@ def bobgym(*args):
     ("args", "message"),
     [
         (["--model", "lip"], "invalid choice"),
-        (["--model", "flat", "--shrink", "0"], "--shrink must be > 0"),
-        (["--model", "flat", "--shrink", "-1"], "--shrink must be > 0"),
+        (["--model", "flat", "--shrink", "0"], "shrink must be > 0"),
+        (["--model", "flat", "--shrink", "-1"], "shrink must be > 0"),
     ],
 )
 def test_bad_input_is_one_line(args, message):

@@ -15,8 +15,8 @@ import pytest
 
 from bobgym.cli import main
 from bobgym.labelers import dataset as ds
-from bobgym.labelers.bob import BobConfig, run_bob, run_chain
-from bobgym.models import model_hash
+from bobgym.labelers.bob import BobConfig, make_problem, run_bob, run_chain
+from bobgym.models import custom_numeric, load_model, model_hash
 
 
 def test_json_output_and_files(tmp_path, capsys) -> None:
@@ -115,7 +115,7 @@ def test_kill_loses_nothing_written(tmp_path) -> None:
 @pytest.mark.parametrize(
     "argv,msg",
     [
-        (["bob", "--model", "nope"], "unknown model"),
+        (["bob", "--model", "nope"], "invalid choice"),
         (["bob", "--model", "lip", "--spacing", "0"], "spacing"),
         (["bob", "--model", "lip", "--spacing", "-0.1"], "spacing"),
         (["bob", "--model", "lip", "--workers", "0"], "workers"),
@@ -125,6 +125,16 @@ def test_bad_input(argv, msg, capsys) -> None:
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert msg in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_library_checks_its_parameters_by_name() -> None:
+    with pytest.raises(ValueError, match="unknown BoB model 'blipm'; choose segmented, flat, lip"):
+        BobConfig(model="blipm")
+    with pytest.raises(ValueError, match="^workers must be >= 1, got 0$"):
+        run_bob(BobConfig(model="lip"), workers=0)
+    with pytest.raises(ValueError, match="unknown BoB model"):
+        make_problem("nope")
+    assert BobConfig(model="lip").y == custom_numeric(load_model("lip"), "lip_y0") == 1.12
 
 
 def test_corrupt_and_mismatched_dataset(tmp_path, capsys) -> None:

@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from bobgym.labelers.bob import TRANSCRIPTION, make_problem
+from bobgym.labelers.bob import make_problem, transcription_options
 from bobgym.labelers.ocp.compiled import cache_dir, compiled
 from bobgym.labelers.ocp.transcription import Transcription
 
@@ -51,7 +51,7 @@ def test_block_derivatives_equal_casadi(name: str) -> None:
     """The constraint Jacobian and the Lagrangian's Hessian assembled from per-point blocks equal
     CasADi's own at a random point (a short mesh with interior points)."""
     problem = make_problem(name)
-    cfg = {**TRANSCRIPTION[name], "n_intervals": 5, "block_derivatives": False}
+    cfg = {**transcription_options(name), "n_intervals": 5, "block_derivatives": False}
     tr = Transcription(problem, **cfg)
     ref = tr.solver
     ours = Transcription(problem, **{**cfg, "block_derivatives": True}).solver

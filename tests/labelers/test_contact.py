@@ -11,6 +11,7 @@ from bobgym.labelers.model.contact import (
     border_distance,
     cop_limit_surfaces,
     piecewise_limits,
+    smooth_step,
 )
 from bobgym.models import load_model
 from bobgym.models.contact_modes import contact_mode
@@ -64,3 +65,11 @@ def test_surfaces_smooth_and_ordered() -> None:
     x = np.linspace(-0.1, 0.1, 20001)
     lo_v = np.array([float(f(v, 0.0)[0]) for v in x[::10]])
     assert np.max(np.abs(np.diff(lo_v))) < 0.03
+
+
+def test_smooth_step_serves_numbers_and_casadi_alike() -> None:
+    z = np.linspace(-3.0, 3.0, 13)
+    sym = ca.SX.sym("z")
+    f = ca.Function("s", [sym], [smooth_step(sym)])
+    np.testing.assert_allclose([float(f(v)) for v in z], smooth_step(z), rtol=0, atol=1e-15)
+    assert smooth_step(0.0) == 0.5

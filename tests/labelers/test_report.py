@@ -187,7 +187,7 @@ def test_cli_reuses_cached_datasets(cache: Path, tmp_path: Path, capsys) -> None
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--workers", "0"], "--workers must be >= 1"),
+        (["--workers", "0"], "workers must be >= 1"),
         (["--cache", "WRONG_MODEL"], "do not match model 'flat'"),
         (["--cache", "NO_TRAJ"], "flat.traj.parquet is missing"),
     ],

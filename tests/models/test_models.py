@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from bobgym.models import MODELS, custom_numeric, generate_mjcf, load_model, model_hash, model_path
-from bobgym.models.posture import foot_angles, stand
+from bobgym.models.posture import foot_angles, home_com, pitch, stand
 
 FOOT = {"fl": 0.23, "hl": 0.081, "al": 0.078, "tl": 0.074, "fh": 0.093, "sh": 0.03}  # paper, m
 
@@ -94,6 +94,21 @@ def test_sign_convention_of_foot_and_toe_angles():
     theta_foot, theta_toe = foot_angles(model, data)
     assert theta_foot == pytest.approx(-0.3) and theta_toe == pytest.approx(0.0, abs=1e-12)
     assert data.site("heel").xpos[2] > 0.01
+
+
+def test_pitch_and_home_com_serve_numbers_and_casadi_alike():
+    """One pitch for MuJoCo's xmat and the labeler's symbolic rotations; the home COM is the
+    root's subtree COM at ``stand``, at x = 0 for the LIP."""
+    import casadi as ca
+
+    model = load_model("segmented")
+    data = mujoco.MjData(model)
+    stand(model, data, {"ankle": 0.2, "knee": 0.3})
+    xmat = data.body("trunk").xmat
+    assert float(pitch(ca.DM(xmat.reshape(3, 3)))) == pitch(xmat) == pitch(xmat.reshape(3, 3))
+    stand(model, data)
+    assert np.array_equal(home_com(model), data.subtree_com[model.body("foot").id][[0, 2]])
+    assert home_com(load_model("lip"))[0] == 0.0
 
 
 def test_reversed_joints_keep_anatomical_signs():

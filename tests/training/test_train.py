@@ -1,6 +1,7 @@
 """Training: a few hundred steps, the run directory, reload, resume; bad input."""
 
 import json
+import pickle
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ TINY = {
   n_steps: 64
   batch_size: 32
   n_epochs: 1
+  gamma: 0.9
   learning_rate: lin_3e-4
   policy_kwargs: {net_arch: [16], activation_fn: tanh}
 """,
@@ -27,9 +29,11 @@ TINY = {
   learning_starts: 32
   buffer_size: 1000
   batch_size: 16
+  gamma: 0.95
   policy_kwargs: {net_arch: [16]}
 """,
 }
+GAMMA = {"ppo": 0.9, "sac": 0.95}
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
@@ -46,7 +50,10 @@ def test_train_reload_and_resume(tmp_path, algo):
         assert (run / name).exists(), name
     if algo == "sac":
         assert (run / "checkpoints/rl_model_replay_buffer_128_steps.pkl").exists()
-    with pytest.raises(ValueError, match="--resume"):
+    # VecNormalize discounts the returns it normalises by with the algorithm's gamma
+    with open(run / "vecnormalize.pkl", "rb") as f:
+        assert pickle.load(f).gamma == GAMMA[algo]
+    with pytest.raises(ValueError, match="resume it"):
         train(timesteps=192, **args)
     resumed = train(timesteps=192, resume=True, **args)
     assert resumed["timesteps"] == 192
@@ -63,6 +70,8 @@ def test_hyperparams_of_the_shipped_files():
     assert hp.n_envs == 2 and hp.normalize == {"norm_obs": True, "norm_reward": True}
     assert isinstance(hp.algo_kwargs["learning_rate"], LinearSchedule)
     assert load_hyperparams("sac", "FlatFootStand-v0").algo_kwargs["buffer_size"] == 200_000
+    assert (hp.gamma, load_hyperparams("ppo", "BLIPMStand-v0").gamma) == (0.99, 0.995)
+    assert load_hyperparams("sac", "LIPStand-v0").gamma == 0.99  # SAC's default
 
 
 @pytest.mark.parametrize(
@@ -74,14 +83,17 @@ def test_hyperparams_of_the_shipped_files():
         ("LIPStand-v0: {}", "FlatFootStand-v0", "ppo", "no ppo hyperparameters"),
         ("LIPStand-v0: {}", "LIPStand-v0", "dqn", "unknown algo"),
         ("LIPStand-v0: {}", "NoSuchEnv-v0", "ppo", "unknown env id"),
-        ("LIPStand-v0: {env_wrapper: os.system}", "LIPStand-v0", "ppo", "unknown env_wrapper"),
+        ("LIPStand-v0: {env_wrapper: os.system}", "LIPStand-v0", "ppo", "unknown ppo hyper"),
+        ("LIPStand-v0: {normalize: {gamma: 0.9}}", "LIPStand-v0", "ppo", "takes no gamma"),
+        ("LIPStand-v0: {n_envs: 2}", "LIPStand-v0", "ppo", "timesteps must be >= 1"),
     ],
 )
 def test_bad_input_is_one_line_exit_2(tmp_path, capsys, text, env, algo, message):
     yml = tmp_path / "h.yml"
     yml.write_text(text)
+    timesteps = "0" if "timesteps" in message else "64"
     argv = ["train", "--env", env, "--algo", algo, "--hyperparams", str(yml), "--out",
-            str(tmp_path / "run")]  # fmt: skip
+            str(tmp_path / "run"), "--timesteps", timesteps]  # fmt: skip
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err

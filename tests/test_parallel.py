@@ -1,0 +1,25 @@
+"""Worker processes: results in the tasks' order, per-process state, bad input."""
+
+import operator
+
+import pytest
+
+from bobgym.parallel import map_tasks
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_results_in_order_with_a_state_per_process(workers):
+    seen = []
+    out = map_tasks(operator.add, range(20), workers, setup=int, setup_args=(100,),
+                    on_result=seen.append)  # fmt: skip
+    assert out == seen == [100 + k for k in range(20)]
+
+
+def test_plain_function_and_progress_bar(capsys):
+    assert map_tasks(abs, [-3, 2, -1], workers=2, progress="abs") == [3, 2, 1]
+    assert "abs" in capsys.readouterr().err
+
+
+def test_bad_worker_count():
+    with pytest.raises(ValueError, match="workers must be >= 1, got 0"):
+        map_tasks(abs, [1], workers=0)

@@ -1,0 +1,70 @@
+"""The callbacks of a ``bobgym train`` session (:mod:`bobgym.training.train`'s run directory)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+
+from bobgym.training.train import CHECKPOINT, checkpoint_file
+
+
+class PrunedCheckpoint(CheckpointCallback):
+    """CheckpointCallback that keeps only the newest two checkpoints' pickles."""
+
+    def _on_step(self) -> bool:
+        saved = self.n_calls % self.save_freq == 0
+        result = super()._on_step()
+        if saved:
+            found = sorted(
+                Path(self.save_path).glob("rl_model_*_steps.zip"),
+                key=lambda p: int(CHECKPOINT.fullmatch(p.name).group(1)),
+            )
+            for old in found[:-2]:
+                for kind in ("vecnormalize", "replay_buffer"):
+                    checkpoint_file(old, kind).unlink(missing_ok=True)
+        return result
+
+
+class SaveNormalization(BaseCallback):
+    """On a new best model, save the training env's normalisation statistics to ``path``."""
+
+    def __init__(self, path: Path):
+        super().__init__()
+        self.path = path
+
+    def _on_step(self) -> bool:
+        venv = self.model.get_vec_normalize_env()
+        if venv is not None:
+            venv.save(str(self.path))
+        return True
+
+
+def callbacks(
+    run_dir: Path,
+    algo: str,
+    eval_env,
+    n_envs: int,
+    eval_freq: int,
+    save_freq: int,
+    eval_episodes: int,
+) -> list[BaseCallback]:
+    """Checkpoints every ``save_freq`` and evaluations every ``eval_freq`` env steps (over all
+    ``n_envs``) into ``run_dir``."""
+    checkpoint = PrunedCheckpoint(
+        save_freq=max(save_freq // n_envs, 1),
+        save_path=str(run_dir / "checkpoints"),
+        save_vecnormalize=True,
+        save_replay_buffer=algo == "sac",
+    )
+    evaluation = EvalCallback(
+        eval_env,
+        callback_on_new_best=SaveNormalization(run_dir / "best" / "vecnormalize.pkl"),
+        n_eval_episodes=eval_episodes,
+        eval_freq=max(eval_freq // n_envs, 1),
+        log_path=str(run_dir / "eval"),
+        best_model_save_path=str(run_dir / "best"),
+        deterministic=True,
+        verbose=0,
+    )
+    return [checkpoint, evaluation]
