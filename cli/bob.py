@@ -37,7 +37,8 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from bobgym.cli import print_result
-    from bobgym.labelers.bob import BobConfig, check_workers, run_bob
+    from bobgym.labelers.bob import BobConfig, run_bob
+    from bobgym.parallel import check_workers
 
     cfg = BobConfig(
         model=args.model,

@@ -32,13 +32,8 @@ def run(args: argparse.Namespace) -> int:
     from bobgym.labelers import trajectory
     from bobgym.labelers.analysis.indicators import Boundary
     from bobgym.labelers.analysis.report import MODELS, build_report
-    from bobgym.labelers.bob import (
-        DATA_DIR,
-        check_workers,
-        default_dataset,
-        default_y,
-        ensure_dataset,
-    )
+    from bobgym.labelers.bob import DATA_DIR, default_dataset, default_y, ensure_dataset
+    from bobgym.parallel import check_workers
 
     check_workers(args.workers)  # before any BoB is computed
     paths = {m: default_dataset(m, args.cache or DATA_DIR) for m in MODELS}

@@ -54,7 +54,7 @@ class Trajectory:
     v: np.ndarray
     target_speed: np.ndarray
     double_support: np.ndarray
-    external_force: np.ndarray
+    push_force: np.ndarray
     events: list[dict] = field(default_factory=list)
     fell: bool = False
 
@@ -109,11 +109,11 @@ def uncontrolled_speed(traj: Trajectory, mass: float) -> np.ndarray:
     """Fig. 5A's green dashed line: v* plus the speed the latest push would add without control
     (its impulse so far over m), NaN before the first push."""
     out = np.full_like(traj.v, np.nan)
-    onsets = np.flatnonzero(np.diff(np.r_[0.0, (traj.external_force != 0).astype(float)]) > 0)
+    onsets = np.flatnonzero(np.diff(np.r_[0.0, (traj.push_force != 0).astype(float)]) > 0)
     dt = np.diff(traj.time, prepend=traj.time[0])
     for k, start in enumerate(onsets):
         stop = onsets[k + 1] if k + 1 < len(onsets) else len(traj.v)
-        gained = np.cumsum(traj.external_force[start:stop] * np.r_[dt[start + 1 : stop], 0.0])
+        gained = np.cumsum(traj.push_force[start:stop] * np.r_[dt[start + 1 : stop], 0.0])
         out[start:stop] = traj.target_speed[start:stop] + np.r_[0.0, gained[:-1]] / mass
     return out
 

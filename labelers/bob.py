@@ -29,7 +29,7 @@ from bobgym.labelers.ocp.transcription import BobProblem, Pair, PointResult, Tra
 from bobgym.labelers.ocp.wholebody import WholeBodyProblem
 from bobgym.models import custom_numeric, load_model, model_hash
 from bobgym.models.posture import home_com
-from bobgym.parallel import map_tasks
+from bobgym.parallel import check_workers, map_tasks
 
 #: the BoB problem of each model family
 PROBLEMS: dict[str, type[BobProblem]] = {
@@ -273,12 +273,6 @@ def extend(
     best.solve_s = res.solve_s + spent_s
     best.iterations = res.iterations + spent_it
     return best, lo
-
-
-def check_workers(workers: int) -> None:
-    """A ValueError unless ``workers`` (processes) is at least 1."""
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
 
 
 def _run_job(cfg: BobConfig, out: str | None, done: dict, job: tuple) -> list[dict]:

@@ -1,5 +1,6 @@
 """Env registration: ``import bobgym`` registers; an installed bobgym needs not even that."""
 
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -41,10 +42,12 @@ def test_both_install_modes_ship_the_pth(hook, tmp_path):
     root = Path(bobgym.__file__).resolve().parent
     if not (root / "pyproject.toml").exists():
         pytest.skip("bobgym is not imported from a source checkout")
+    source = tmp_path / "src"  # a copy, so the build leaves nothing in the checkout
+    shutil.copytree(root, source, ignore=shutil.ignore_patterns(".git", "runs", "build", "out"))
     code = f"import sys; from setuptools import build_meta; print(build_meta.{hook}(sys.argv[1]))"
     out = subprocess.run(
         [sys.executable, "-c", code, str(tmp_path)],
-        cwd=root, capture_output=True, text=True, timeout=300,
+        cwd=source, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr[-2000:]
     wheel = tmp_path / out.stdout.strip().splitlines()[-1]
