@@ -5,11 +5,10 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 
-import bobgym
 from bobgym import catalogue
 from bobgym.models import MODELS, model_path
 
-ROOT = Path(bobgym.__file__).resolve().parent
+ROOT = Path(__file__).resolve().parents[1]  # the checkout these tests belong to
 
 
 def test_every_model_has_its_mjcf_and_every_env_a_model():
@@ -39,7 +38,4 @@ def test_lookups_name_the_known_entries():
 
 
 def test_readme_env_table_is_the_catalogue_s():
-    readme = ROOT / "README.md"
-    if not readme.exists():
-        pytest.skip("no source checkout")
-    assert catalogue.env_table() in readme.read_text()
+    assert catalogue.env_table() in (ROOT / "README.md").read_text()

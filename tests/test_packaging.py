@@ -4,15 +4,11 @@ from pathlib import Path
 
 import pytest
 
-import bobgym
-
 tomllib = pytest.importorskip("tomllib")
-ROOT = Path(bobgym.__file__).resolve().parent
+ROOT = Path(__file__).resolve().parents[1]  # the checkout these tests belong to
 
 
 def test_every_package_directory_is_installed():
-    if not (ROOT / "pyproject.toml").exists():
-        pytest.skip("bobgym is not imported from a source checkout")
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     listed = set(config["packages"])
     skip = {"tests", "benchmarks", "build", "docs"}

@@ -10,7 +10,6 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 
-import bobgym
 from bobgym.catalogue import env_ids
 
 
@@ -39,9 +38,7 @@ def test_both_install_modes_ship_the_pth(hook, tmp_path):
     """``pip install .`` and ``pip install -e .`` (how contributors work) both register the ids:
     the wheel that setuptools' PEP 517/660 hook builds has ``bobgym_gymnasium.pth`` at its
     top level, where pip puts it into site-packages."""
-    root = Path(bobgym.__file__).resolve().parent
-    if not (root / "pyproject.toml").exists():
-        pytest.skip("bobgym is not imported from a source checkout")
+    root = Path(__file__).resolve().parents[1]  # the checkout these tests belong to
     source = tmp_path / "src"  # a copy, so the build leaves nothing in the checkout
     shutil.copytree(root, source, ignore=shutil.ignore_patterns(".git", "runs", "build", "out"))
     code = f"import sys; from setuptools import build_meta; print(build_meta.{hook}(sys.argv[1]))"

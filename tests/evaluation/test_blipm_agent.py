@@ -27,9 +27,12 @@ def test_shipped_walk_agent_standing_push_check():
     assert walk.frame_skip == 10
     assert ex.survives_standing_push(40.0, None, policy=walk)
     assert not ex.survives_standing_push(400.0, None, policy=walk)
-    # walking at 1.25 m/s: a -100 % bw push is recovered; after +40 % bw it runs at ~1.8 m/s
+    # walking at 1.25 m/s (docs/blipm.md): limits 219.4 % bw forward and 113.1 % bw backward,
+    # the grid's first failures at 220 and 120
+    assert ex.survives_walking_push(200.0, None, policy=walk)
+    assert not ex.survives_walking_push(220.0, None, policy=walk)
     assert ex.survives_walking_push(-100.0, None, policy=walk)
-    assert not ex.survives_walking_push(40.0, None, policy=walk)
+    assert not ex.survives_walking_push(-120.0, None, policy=walk)
 
 
 def test_controller_answers_as_before_the_policy_argument():
