@@ -13,23 +13,18 @@ import importlib.abc
 import importlib.util
 import sys
 
-#: env id -> (entry point, max_episode_steps)
-ENVS: dict[str, tuple[str, int]] = {
-    "SegmentedFootStand-v0": ("bobgym.envs.standing:SegmentedFootStandEnv", 1000),
-    "FlatFootStand-v0": ("bobgym.envs.standing:FlatFootStandEnv", 1000),
-    "LIPStand-v0": ("bobgym.envs.standing:LIPStandEnv", 1000),
-    "BLIPMWalk-v0": ("bobgym.envs.blipm.env:BLIPMWalkEnv", 2000),
-    "BLIPMStand-v0": ("bobgym.envs.blipm.env:BLIPMStandEnv", 1000),
-}
+from bobgym.catalogue import ENVS
 
 
 def register_envs() -> None:
-    """Register every bobgym env id that Gymnasium does not know yet."""
+    """Register every env of :mod:`bobgym.catalogue` that Gymnasium does not know yet."""
     from gymnasium.envs.registration import register, registry
 
-    for env_id, (entry_point, max_steps) in ENVS.items():
-        if env_id not in registry:
-            register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps)
+    for spec in ENVS:
+        if spec.id not in registry:
+            register(
+                id=spec.id, entry_point=spec.entry_point, max_episode_steps=spec.max_episode_steps
+            )
 
 
 class _RegisterAfterGymnasiumEnvs(importlib.abc.MetaPathFinder):

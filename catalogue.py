@@ -39,15 +39,15 @@ class Env:
 
     ``lean_bracket`` is the search bracket of the env's lean coordinate (its ``LEAN_JOINT``) in
     which ``bobgym evaluate`` finds the posture of each BoB sample; None: the env is not scored
-    against a BoB. ``baseline`` is the entry point of its baseline policy (a class taking the
-    env). ``control`` and ``stance`` are the docs table's columns.
+    against a BoB. ``baseline`` is the entry point (``module:attribute``) of a callable that
+    builds the env's baseline policy from the env (:func:`load_baseline`). ``control`` and
+    ``stance`` are the docs table's columns.
     """
 
     id: str
     entry_point: str
     max_episode_steps: int
     model: str
-    task: str
     baseline: str
     control: str
     stance: str
@@ -66,19 +66,19 @@ MODELS: tuple[Model, ...] = (
 
 #: the baseline policies (:attr:`Env.baseline`)
 STANDING = "bobgym.envs.baseline:StandingController"
-REACTIVE = "bobgym.envs.blipm.controller:ReactiveBalanceController"
+REACTIVE = "bobgym.envs.blipm.controller:ReactiveBalanceController.from_env"
 
 ENVS: tuple[Env, ...] = (
     Env("SegmentedFootStand-v0", "bobgym.envs.standing:SegmentedFootStandEnv", 1000, "segmented",
-        "stand", STANDING, "5 joint torques", "contact modes 1, 2, 4, 5, 7",
+        STANDING, "5 joint torques", "contact modes 1, 2, 4, 5, 7",
         lean_bracket=(-0.3, 0.3)),
-    Env("FlatFootStand-v0", "bobgym.envs.standing:FlatFootStandEnv", 1000, "flat", "stand",
+    Env("FlatFootStand-v0", "bobgym.envs.standing:FlatFootStandEnv", 1000, "flat",
         STANDING, "4 joint torques", "mode 1", lean_bracket=(-0.3, 0.3)),
-    Env("LIPStand-v0", "bobgym.envs.standing:LIPStandEnv", 1000, "lip", "stand", STANDING,
+    Env("LIPStand-v0", "bobgym.envs.standing:LIPStandEnv", 1000, "lip", STANDING,
         "ankle torque", "COP in the foot, friction", lean_bracket=(-0.5, 0.5)),
-    Env("BLIPMWalk-v0", "bobgym.envs.blipm.env:BLIPMWalkEnv", 2000, "blipm", "walk", REACTIVE,
+    Env("BLIPMWalk-v0", "bobgym.envs.blipm.env:BLIPMWalkEnv", 2000, "blipm", REACTIVE,
         "swing-foot target, double-support length", "single or double support, legs within l_max"),
-    Env("BLIPMStand-v0", "bobgym.envs.blipm.env:BLIPMStandEnv", 1000, "blipm", "stand",
+    Env("BLIPMStand-v0", "bobgym.envs.blipm.env:BLIPMStandEnv", 1000, "blipm",
         REACTIVE, "swing-foot target, double-support length",
         "single or double support, legs within l_max"),
 )  # fmt: skip
@@ -138,6 +138,18 @@ def benchmark_env(model: str) -> str:
     if not ids:
         raise ValueError(f"model {model!r} has no env scored against its BoB")
     return ids[0]
+
+
+def load_baseline(env_id: str, gym_env):
+    """The baseline policy (``action = policy(obs)``) of env ``env_id``, built for the made env
+    ``gym_env`` (wrapped or not)."""
+    import importlib
+
+    module, _, attribute = env(env_id).baseline.partition(":")
+    factory = importlib.import_module(module)
+    for name in attribute.split("."):
+        factory = getattr(factory, name)
+    return factory(gym_env)
 
 
 def _family(name: str) -> str:

@@ -32,6 +32,11 @@ def _with_state(function: Callable, task):
     return function(_STATE, task)
 
 
+def _cancel_on_error(pool: ProcessPoolExecutor, exc_type, exc, tb) -> None:
+    if exc_type is not None:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
 def map_tasks(
     function: Callable,
     tasks: Iterable,
@@ -58,6 +63,7 @@ def map_tasks(
             initializer = None if setup is None else partial(_init, setup, setup_args)
             pool = ProcessPoolExecutor(workers, mp.get_context("spawn"), initializer)
             stack.enter_context(pool)
+            stack.push(partial(_cancel_on_error, pool))  # a failed task stops the others early
             call = function if setup is None else partial(_with_state, function)
             stream = pool.map(call, tasks)
         bar = None

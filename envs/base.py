@@ -135,7 +135,7 @@ class PushSchedule:
     drawn each time the last one has ended, its onset a gap uniform in ``interval`` s after that
     end (repeated pushes); without it there is one pulse per episode.
 
-    The field ``x`` is the env argument ``push_x_range``, and its errors name it.
+    Each field ``f`` is the env argument ``push_f_range``, and its errors name that argument.
     """
 
     magnitude: tuple[float, float]

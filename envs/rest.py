@@ -1,5 +1,5 @@
-"""Upright rest: the standing tasks' success criterion, shared by ``bobgym evaluate`` and
-``bobgym replay`` (the BoB's "upright rest" as the simulator sees it)."""
+"""Upright rest: the standing tasks' success criterion, shared by ``bobgym evaluate``,
+``bobgym replay`` and ``bobgym demo`` (the BoB's "upright rest" as the simulator sees it)."""
 
 from __future__ import annotations
 

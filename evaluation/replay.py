@@ -40,7 +40,7 @@ from bobgym.labelers.bob import make_problem, transcription_options
 from bobgym.labelers.model.stance import ROOT
 from bobgym.labelers.ocp.transcription import Transcription, knot_times, spline
 from bobgym.labelers.trajectory import load_points
-from bobgym.parallel import map_tasks
+from bobgym.parallel import check_workers, map_tasks
 
 #: the models replayed: the whole-body ones with a BoB (each in its benchmark env)
 MODELS = catalogue.model_names(family=catalogue.WHOLE_BODY, bob=True)
@@ -190,6 +190,7 @@ def replay_dataset(
     ``workers`` processes share the replays (CasADi's IPOPT must not run in threads).
     """
     check_shrink(shrink)
+    check_workers(workers)
     points = load_points(Path(path), model)
     if not points:
         raise ValueError(f"{path}: no ok points to replay")

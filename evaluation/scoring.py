@@ -38,7 +38,7 @@ import numpy as np
 
 from bobgym import catalogue
 from bobgym.envs.rest import RestRule, RestTracker
-from bobgym.parallel import map_tasks
+from bobgym.parallel import check_workers, map_tasks
 
 SCORE_KEYS = ("env", "agent", "coverage", "excess", "n_inside", "n_outside", "n_unlabeled",
               "max_impulse_forward_Ns", "max_impulse_backward_Ns")  # fmt: skip
@@ -275,6 +275,7 @@ def evaluate(
 ) -> Evaluation:
     """Run the protocol; ``lean`` = (lean coordinate, bracket). Factories must be picklable for
     ``workers > 1`` (each worker builds its own env and agent)."""
+    check_workers(workers)
     t0 = time.perf_counter()
     joint, bracket = lean
     runner = Runner(make_env, make_agent, joint, protocol)

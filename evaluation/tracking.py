@@ -1,7 +1,8 @@
 """Tracking of a planned whole-body recovery in MuJoCo: rigid-contact inverse dynamics as a QP.
 
-The controller works in the labeler's stance coordinates ``r`` (:class:`~bobgym.labelers.stance.
-StanceModel`: the joint angles, and theta1 for the rocking segmented foot). Every physics step it
+The controller works in the labeler's stance coordinates ``r``
+(:class:`~bobgym.labelers.model.stance.StanceModel`: the joint angles, and theta1 for the rocking
+segmented foot). Every physics step it
 projects MuJoCo's state onto them, asks for the acceleration
 
     rdd_want = rdd*(t) + w^2 (r*(t) - r) + 2 w (rd*(t) - rd)          (critically damped PD)

@@ -75,7 +75,7 @@ def default_y(model: str) -> float:
 
 def transcription_options(model: str) -> dict:
     """Keyword arguments of :class:`Transcription` for ``model``'s BoB (by its family)."""
-    return TRANSCRIPTION[bob_model(model).family]
+    return dict(TRANSCRIPTION[bob_model(model).family])
 
 
 @dataclass(frozen=True)
@@ -241,7 +241,7 @@ def extend(
     velocity for smoothness, so the optimum's initial state still has room: its generalised
     velocities are scaled by ``s = 1 + step, 1 + 2 step, ...`` (the COM position, posture, lean
     and flat-foot conditions stay; the COM velocity scales with them) and a recovery from exactly
-    that state is solved (:meth:`~bobgym.labelers.transcription.Transcription.solve_from`,
+    that state is solved (:meth:`~bobgym.labelers.ocp.transcription.Transcription.solve_from`,
     re-checked like every value), until one fails or ``s`` reaches :data:`MAX_SCALE`; the last
     gap is then bisected ``bisections`` times. The result is the recovery from the largest scale
     found (``scale`` 1.0: the optimum itself); its time and iterations include every attempt.

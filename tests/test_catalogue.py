@@ -3,21 +3,32 @@
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 from bobgym import catalogue
-from bobgym.models import MODELS, model_path
+from bobgym.models import model_path
 
 ROOT = Path(__file__).resolve().parents[1]  # the checkout these tests belong to
 
 
-def test_every_model_has_its_mjcf_and_every_env_a_model():
-    assert list(MODELS) == catalogue.model_names()
-    for name in catalogue.model_names():
-        assert model_path(name).is_file()
+def test_every_mjcf_file_is_catalogued_and_every_env_simulates_its_model():
+    on_disk = {p.name for p in (ROOT / "models" / "mjcf").glob("*.xml")}
+    assert on_disk == {m.mjcf for m in catalogue.MODELS}
     for spec in catalogue.ENVS:
-        assert catalogue.model(spec.model).name == spec.model
-        assert gym.spec(spec.id).entry_point == spec.entry_point
+        env = gym.make(spec.id)
+        assert Path(env.unwrapped.fullpath) == model_path(spec.model)
+        assert env.spec.max_episode_steps == spec.max_episode_steps
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", catalogue.env_ids())
+def test_every_env_has_a_baseline_that_acts(env_id):
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=0)
+    action = catalogue.load_baseline(env_id, env)(obs)
+    assert env.action_space.contains(np.asarray(action, dtype=env.action_space.dtype))
+    env.close()
 
 
 def test_lookups_name_the_known_entries():

@@ -23,3 +23,14 @@ def test_plain_function_and_progress_bar(capsys):
 def test_bad_worker_count():
     with pytest.raises(ValueError, match="workers must be >= 1, got 0"):
         map_tasks(abs, [1], workers=0)
+
+
+def _fail_on_zero(x: int) -> int:
+    if x == 0:
+        raise ValueError("task 0 failed")
+    return x
+
+
+def test_a_failing_task_raises_in_the_caller():
+    with pytest.raises(ValueError, match="task 0 failed"):
+        map_tasks(_fail_on_zero, [1, 0, 2, 3], workers=2)

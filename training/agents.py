@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bobgym.training.checkpoints import CHECKPOINT, checkpoint_file
 from bobgym.training.config import algorithm_class
-from bobgym.training.train import CHECKPOINT, checkpoint_file
 
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"
 
@@ -147,9 +147,10 @@ def load_policy(spec: str, env_id: str, env) -> PolicyAgent:
 
 
 def load_agent(spec: str, env_id: str, env):
-    """``baseline`` (:class:`~bobgym.envs.StandingController`), ``pretrained`` or a path."""
+    """``baseline`` (the env's baseline policy, :func:`bobgym.catalogue.load_baseline`),
+    ``pretrained`` or a path."""
     if spec == "baseline":
-        from bobgym.envs.baseline import StandingController
+        from bobgym.catalogue import load_baseline
 
-        return StandingController(env)
+        return load_baseline(env_id, env)
     return load_policy(spec, env_id, env)

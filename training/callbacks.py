@@ -6,7 +6,7 @@ from pathlib import Path
 
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 
-from bobgym.training.train import CHECKPOINT, checkpoint_file
+from bobgym.training.checkpoints import CHECKPOINT, checkpoint_file
 
 
 class PrunedCheckpoint(CheckpointCallback):

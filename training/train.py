@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import re
 import sys
 import time
 from functools import partial
@@ -31,9 +30,9 @@ from pathlib import Path
 
 import yaml
 
+from bobgym.training.checkpoints import checkpoint_file, latest_checkpoint
 from bobgym.training.config import Hyperparams, algorithm_class, load_hyperparams
 
-CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip")
 EVAL_SEED_OFFSET = 10_000  # the evaluation env's seed is the run's seed plus this
 
 
@@ -86,22 +85,6 @@ def run_record(env_id: str, algo: str, seed: int, hp: Hyperparams, target: int) 
         "hyperparams": hp.raw,
         "sessions": [],
     }
-
-
-def latest_checkpoint(run_dir: Path) -> tuple[int, Path] | None:
-    """``(steps, model zip)`` of the newest checkpoint in ``run_dir/checkpoints``, if any."""
-    found = [
-        (int(m.group(1)), p)
-        for p in (run_dir / "checkpoints").glob("rl_model_*_steps.zip")
-        if (m := CHECKPOINT.fullmatch(p.name))
-    ]
-    return max(found) if found else None
-
-
-def checkpoint_file(zip_path: Path, kind: str) -> Path:
-    """The ``kind`` pickle (``vecnormalize``, ``replay_buffer``) beside a checkpoint's zip."""
-    steps = CHECKPOINT.fullmatch(zip_path.name).group(1)
-    return zip_path.with_name(f"rl_model_{kind}_{steps}_steps.pkl")
 
 
 def default_run_dir(algo: str, env_id: str, seed: int) -> Path:

@@ -123,6 +123,11 @@ class ReactiveBalanceController:
         self.params = params
         self._last_target = 0.0
 
+    @classmethod
+    def from_env(cls, env) -> ReactiveBalanceController:
+        """The controller of a (wrapped) bLIPM env, with the env's model parameters."""
+        return cls(env.unwrapped.params)
+
     def decide(
         self,
         x_now: float,

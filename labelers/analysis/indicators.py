@@ -7,9 +7,10 @@ is unbalanced** (or, for the reachable and viable margins, a restriction of the 
 inside the footprint).
 
 **Foot edges.** The heel is at ``-hl`` and the front edge at ``fl - hl`` (0.149 m): the COP limits
-of contact mode 1, the LIP's foot (Eq. 11-12, 15) and :class:`~bobgym.labelers.lip.LipParams`. The
-toe tip at ``al + tl`` (0.152 m) is 3 mm further forward; it is not used, so that the LIP's
-reachable margin is exactly 0 and every model is measured against the same footprint.
+of contact mode 1, the LIP's foot (Eq. 11-12, 15) and
+:class:`~bobgym.labelers.analysis.lip.LipParams`. The toe tip at ``al + tl`` (0.152 m) is 3 mm
+further forward; it is not used, so that the LIP's reachable margin is exactly 0 and every model
+is measured against the same footprint.
 
 Indicators from a BoB (upper segment ``v_max(x)``, lower segment ``v_min(x)``):
 

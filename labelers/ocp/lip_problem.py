@@ -1,4 +1,4 @@
-"""The footed LIP as a :class:`~bobgym.labelers.transcription.BobProblem` (same NLP code path).
+"""The footed LIP as a :class:`~bobgym.labelers.ocp.transcription.BobProblem` (same NLP code path).
 
 Everything comes from the ``lip`` MJCF: the mass slides on ``lip_x`` at the ``com`` body height
 y0; the ``ankle`` actuator (gear 1/y0) is the only control, so the ankle torque is

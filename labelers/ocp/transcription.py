@@ -312,7 +312,7 @@ class Transcription:
         ``3 nv`` block per knot (path constraints, regularisation, and the initial or final
         constraints and objective at the ends) and one ``6 nv`` block per interval (path
         constraints at its interior points, which are linear in the interval's two knots). The
-        per-point block is compiled to C (:func:`~bobgym.labelers.compiled.compiled`).
+        per-point block is compiled to C (:func:`~bobgym.labelers.ocp.compiled.compiled`).
         """
         nv, n, n1, ip = self.problem.nv, self.n, self.n + 1, self.interior_points
         nz, nc = 3 * nv, self.path_lb.shape[0]

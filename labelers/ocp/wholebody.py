@@ -1,8 +1,9 @@
 """Whole-body biped (flat or segmented foot) as a BoB problem (paper "Constraints for Dynamic
 Balance").
 
-The decision coordinates are the stance coordinates of :class:`~bobgym.labelers.stance.
-StanceModel` (joint angles, plus the foot angle theta1 for the rocking segmented foot), so the
+The decision coordinates are the stance coordinates of
+:class:`~bobgym.labelers.model.stance.StanceModel` (joint angles, plus the foot angle theta1 for
+the rocking segmented foot), so the
 stance is kept by construction: the flat foot stays in mode 1, the segmented foot rolls on the
 heel or the ball without slipping (the paper's arc constraints). Ground reaction, COP (Eq. 1-4)
 and joint torques come from the stance model's Newton-Euler equations of the MJCF's bodies; the

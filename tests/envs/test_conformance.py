@@ -77,11 +77,18 @@ def test_same_seed_same_rollout_bit_for_bit(env_id):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_pickled_env_rolls_out_as_the_original(env_id):
-    env = gym.make(env_id)
+    """Pickling keeps the constructor's arguments: a clone of an env made with non-default ones
+    rolls out as the original, and not as a default env does."""
+    env = gym.make(env_id, reset_noise_scale=0.05, random_pushes=False)
     clone = pickle.loads(pickle.dumps(env))
     assert type(clone.unwrapped) is type(env.unwrapped)
     actions = actions_for(env)
-    assert_same(rollout(env, 5, actions), rollout(clone, 5, actions))
+    trace = rollout(env, 5, actions)
+    assert_same(trace, rollout(clone, 5, actions))
+    default = rollout(gym.make(env_id), 5, actions)
+    assert len(default) != len(trace) or not all(
+        np.array_equal(a, b) for a, b in zip(trace, default)
+    )
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
