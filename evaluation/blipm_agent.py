@@ -21,7 +21,6 @@ from bobgym import catalogue
 
 BLIPM_ENVS = catalogue.env_ids(family=catalogue.BLIPM)
 CONTROLLER = "controller"
-DEFAULT_FRAME_SKIP = 10  # BLIPMWalkEnv's default: the rate the shipped agents were trained at
 
 _LOADED: dict[tuple[str, str], object] = {}  # one load per (agent, env id) and process
 
@@ -57,11 +56,12 @@ class BLIPMPolicy:
             return int(self.decision_steps)
         if self.is_controller:
             return 1
+        from bobgym.envs.blipm import BLIPMWalkEnv
         from bobgym.training.agents import resolve
 
         _, _, run = resolve(self.agent, self.env_id)
         env_kwargs = ((run or {}).get("hyperparams") or {}).get("env_kwargs") or {}
-        return int(env_kwargs.get("frame_skip", DEFAULT_FRAME_SKIP))
+        return int(env_kwargs.get("frame_skip", BLIPMWalkEnv.DEFAULT_FRAME_SKIP))
 
     @property
     def label(self) -> str:

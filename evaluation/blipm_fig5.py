@@ -36,7 +36,7 @@ PUSH_DURATION = 0.1  # s, every push experiment's pulse
 WALKING_PUSH_SPEED = 1.25
 WALKING_PUSH_ONSET = 3.0
 WALKING_PUSH_RUN = 10.0
-MAX_TARGET_SPEED = 2.5  # m/s, the walking experiments' largest v* (BLIPMWalkEnv's default range)
+MAX_TARGET_SPEED = BLIPMWalkEnv.MAX_TARGET_SPEED  # m/s, the walking experiments' largest v*
 
 #: Fig. 5A: (time s, v* m/s) and (onset s, % body weight, duration s)
 SCENARIO_SPEEDS = ((1.5, 0.0), (9.0, 1.5))

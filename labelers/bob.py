@@ -119,6 +119,12 @@ def make_problem(name: str, **margins: float) -> BobProblem:
     return PROBLEMS[bob_model(name).family](load_model(name), **margins)
 
 
+def home_x(model: str) -> float:
+    """COM x of ``model``'s home posture (:func:`~bobgym.models.posture.home_com`): the BoB grid's
+    anchor x0."""
+    return float(home_com(load_model(model))[0])
+
+
 def chains(cfg: BobConfig, home_x: float) -> list[tuple[str, list[list[float]]]]:
     """One job per direction: ``(direction, [forward x~..., backward x~...])``, both legs walking
     outward from the home position (the forward leg starts there)."""
@@ -307,7 +313,7 @@ def run_bob(
         and (v[0]["status"] != "ok" or (v[0]["scale"] is not None) == _extends(cfg))
     }
     # the grid runs through the home COM x (paper: x0 = 0.001 m for the whole body, 0 for the LIP)
-    jobs = chains(cfg, round(float(home_com(load_model(cfg.model))[0]), 6))
+    jobs = chains(cfg, round(home_x(cfg.model), 6))
     outs = str(out) if out is not None else None
     on_result = (lambda rs: progress(len(rs))) if progress else None
     chains_rows = map_tasks(partial(_run_job, cfg, outs, done), jobs, workers, on_result=on_result)

@@ -159,13 +159,15 @@ class BLIPMWalkEnv(BobgymEnv):
     """
 
     RESET_OPTIONS = ("target_speed", "speed_schedule", "constant_force", "initial_state")
+    DEFAULT_FRAME_SKIP = 10  # physics steps (1 ms) per env step
+    MAX_TARGET_SPEED = 2.5  # m/s, the default ``max_target_speed``
 
     def __init__(
         self,
-        frame_skip: int = 10,
+        frame_skip: int = DEFAULT_FRAME_SKIP,
         swing_torque_limit: float | None = None,
         target_speed_range: tuple[float, float] = (0.0, 1.5),
-        max_target_speed: float = 2.5,
+        max_target_speed: float = MAX_TARGET_SPEED,
         stance_length: float = 0.9,
         random_pushes: bool = True,
         push_magnitude_range: tuple[float, float] = (0.0, 0.6 * WEIGHT),

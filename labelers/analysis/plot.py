@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from bobgym import catalogue
+
 if TYPE_CHECKING:
     import matplotlib.axes
     import matplotlib.figure
@@ -46,7 +48,8 @@ def plot_bob(results: dict | list[dict], path: Path) -> None:
                 x, v = zip(*pts)
                 label = f"{res['model']} BoB" if key == "v_max" else None
                 ax.plot(x, v, marker=marker, ms=3, lw=1, color=color, label=label)
-    body = [p["x"] for r in results if r["model"] != "lip" for p in r["points"]]
+    whole_body = catalogue.model_names(family=catalogue.WHOLE_BODY)
+    body = [p["x"] for r in results if r["model"] in whole_body for p in r["points"]]
     if body:  # whole-body regions are far narrower than the LIP's friction limits: zoom in
         ax.set_xlim(min(body) - 0.15, max(body) + 0.15)
         ax.set_ylim(-2.0, 2.0)

@@ -13,10 +13,8 @@ from bobgym.labelers import DEFAULT_SPACING
 from bobgym.labelers.analysis.indicators import Boundary, Indicators, from_boundary, lip_closed_form
 from bobgym.labelers.analysis.plot import plot_bob
 from bobgym.labelers.analysis.report_plots import plot_fits, plot_recoveries
-from bobgym.labelers.bob import default_y
+from bobgym.labelers.bob import default_y, home_x
 from bobgym.labelers.trajectory import Recovery
-from bobgym.models import load_model
-from bobgym.models.posture import home_com
 
 #: models of the report, in the catalogue's (the paper's) order; the whole-body ones have
 #: recoveries (Fig. 7). Their BoBs are sampled at DEFAULT_SPACING and each model's lip_y0.
@@ -51,11 +49,6 @@ TABLE2 = (
     ("dR_side", "Delta_R", "reachable margin on the margin's side", "m"),
     ("emos", "eMOS", "MOS' + Delta_R", "m"),
 )
-
-
-def home_x(model_name: str) -> float:
-    """COM x of the model's home posture (the BoB grid's anchor x0)."""
-    return float(home_com(load_model(model_name))[0])
 
 
 def home_recoveries(model_name: str, recoveries: list[Recovery]) -> list[Recovery]:

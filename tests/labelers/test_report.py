@@ -21,10 +21,9 @@ from bobgym.labelers.analysis.report import (
     MODELS,
     build_report,
     home_recoveries,
-    home_x,
 )
 from bobgym.labelers.analysis.report_plots import plot_recoveries, stick_figure
-from bobgym.labelers.bob import BobConfig, run_bob
+from bobgym.labelers.bob import BobConfig, home_x, run_bob
 from bobgym.labelers.trajectory import Recovery
 from bobgym.models import load_model, model_hash
 
