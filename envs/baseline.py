@@ -50,8 +50,6 @@ class StandingController:
         self.support = (-hl + support_margin, front - support_margin)
         self.mass_g = env.mass * env.gravity
         self.home = env.home_com
-        lo, self.hi = env.torque_limits
-        self.lo = -lo  # the magnitude of the negative limit
         self.slices = env.obs_slices
         self.qpos_index = [m.joint(j).qposadr[0] for j in self.joints]
         self.qvel_index = [m.joint(j).dofadr[0] for j in self.joints]
@@ -86,7 +84,4 @@ class StandingController:
         return np.array([tau[name] for name in self.joints])
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        tau = self.torques(obs)
-        return np.clip(np.where(tau >= 0, tau / self.hi, tau / self.lo), -1.0, 1.0).astype(
-            np.float32
-        )
+        return self.env.action_of(self.torques(obs)).astype(np.float32)

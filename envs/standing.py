@@ -22,9 +22,9 @@ SOLE_SITES = {"heel": "heel", "ball": "ball", "toe": "toe_tip"}
 _DOC = """
     ## Action space
     ``Box(-1, 1, ({nu},))``: one normalised torque per actuated joint ({joints}). An action ``a``
-    gives the torque ``a * hi`` for ``a >= 0`` and ``a * |lo|`` for ``a < 0``, where ``(lo, hi) =
-    torque_limits`` is the actuators' ``ctrlrange`` in the MJCF (asymmetric human strengths), so
-    ``0`` is no torque.
+    gives the torque ``a * hi`` for ``a >= 0`` and ``a * |lo|`` for ``a < 0``, where ``[lo, hi]``
+    is the actuator's ``ctrlrange`` in the MJCF (asymmetric human strengths), so ``0`` is no
+    torque (``env.torque(a)``; ``env.action_of(torque)`` inverts it).
 
     ## Observation space
     ``Box(-inf, inf, ({nobs},), float64)``, in this order:
@@ -83,7 +83,8 @@ _DOC = """
     ## Readouts
     ``measure()`` (COM, COM velocity, sole forces and contacts, COP, ground reaction, contact
     mode of the current ``data``), ``termination(state)`` (the episode-end rule on such a state:
-    the cause, or None), ``torque_limits``, ``home_com``, ``mass``, ``gravity``, ``obs_slices``.
+    the cause, or None), ``torque(action)`` and its inverse ``action_of(torque)``, ``home_com``,
+    ``mass``, ``gravity``, ``obs_slices``.
 
     ## Arguments
     ``xml_file``, ``frame_skip`` (5: 100 Hz control), ``reset_noise_scale``,
@@ -218,18 +219,23 @@ class StandingEnv(BobgymEnv):
             "contact": slice(n + 4, n + 4 + 2 * len(self._sole_geoms)),
         }
 
-    @property
-    def torque_limits(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(lo, hi)``: the actuators' torque range (N m, ``lo <= 0 <= hi``), in action order."""
-        ctrlrange = self.model.actuator_ctrlrange
-        return ctrlrange[:, 0].copy(), ctrlrange[:, 1].copy()
+    def torque(self, action: np.ndarray) -> np.ndarray:
+        """Joint torques (N m) of a normalised action in [-1, 1]: ``a * hi`` for ``a >= 0`` and
+        ``a * |lo|`` below, ``[lo, hi]`` the actuator's ``ctrlrange``."""
+        return np.where(action >= 0, action * self._torque_hi, action * self._torque_lo)
+
+    def action_of(self, torque: np.ndarray) -> np.ndarray:
+        """The normalised action (clipped to [-1, 1]) that gives joint torques ``torque`` (N m):
+        the inverse of :meth:`torque`."""
+        return np.clip(
+            np.where(torque >= 0, torque / self._torque_hi, torque / self._torque_lo), -1.0, 1.0
+        )
 
     # --- the Gymnasium API ----------------------------------------------------------------------
     def step(self, action):
         action = validate_action(action, self.action_space.shape)
         clipped = np.clip(action, -1.0, 1.0)
-        torque = np.where(clipped >= 0, clipped * self._torque_hi, clipped * self._torque_lo)
-        self._simulate(torque)
+        self._simulate(self.torque(clipped))
         state = self.measure()
         reward, terms = self._reward(state, clipped)
         termination = self.termination(state)

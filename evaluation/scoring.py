@@ -32,6 +32,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -288,10 +289,13 @@ def evaluate(
             skipped.append(float(x))
             continue
         trials += [Trial(float(x), value, d, f) for d in (1, -1) for f in grids[d]]
-    runner.env.close()
     jobs = [(1, grids[1]), (-1, grids[-1])]
-    results = map_tasks(_task, jobs + trials, workers, _worker,
-                        (make_env, make_agent, joint, protocol))  # fmt: skip
+    if workers == 1:  # this process's runner does the work
+        results = map_tasks(partial(_task, runner), jobs + trials)
+    else:
+        results = map_tasks(_task, jobs + trials, workers, _worker,
+                            (make_env, make_agent, joint, protocol))  # fmt: skip
+    runner.env.close()
     impulses, outcomes = results[: len(jobs)], results[len(jobs) :]
     scores = score(env_id, agent_name, region, outcomes, impulses)
     return Evaluation(scores, outcomes, skipped, time.perf_counter() - t0)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 
-from bobgym.training.checkpoints import CHECKPOINT, checkpoint_file
+from bobgym.training.checkpoints import checkpoint_file, checkpoints
 
 
 class PrunedCheckpoint(CheckpointCallback):
@@ -16,11 +16,7 @@ class PrunedCheckpoint(CheckpointCallback):
         saved = self.n_calls % self.save_freq == 0
         result = super()._on_step()
         if saved:
-            found = sorted(
-                Path(self.save_path).glob("rl_model_*_steps.zip"),
-                key=lambda p: int(CHECKPOINT.fullmatch(p.name).group(1)),
-            )
-            for old in found[:-2]:
+            for _, old in checkpoints(Path(self.save_path))[:-2]:
                 for kind in ("vecnormalize", "replay_buffer"):
                     checkpoint_file(old, kind).unlink(missing_ok=True)
         return result

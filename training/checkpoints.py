@@ -10,14 +10,20 @@ from pathlib import Path
 CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip")
 
 
-def latest_checkpoint(run_dir: Path) -> tuple[int, Path] | None:
-    """``(steps, model zip)`` of the newest checkpoint in ``run_dir/checkpoints``, if any."""
+def checkpoints(directory: Path) -> list[tuple[int, Path]]:
+    """``(steps, model zip)`` of every checkpoint in ``directory``, oldest first."""
     found = [
         (int(m.group(1)), p)
-        for p in (run_dir / "checkpoints").glob("rl_model_*_steps.zip")
+        for p in Path(directory).glob("rl_model_*_steps.zip")
         if (m := CHECKPOINT.fullmatch(p.name))
     ]
-    return max(found) if found else None
+    return sorted(found)
+
+
+def latest_checkpoint(run_dir: Path) -> tuple[int, Path] | None:
+    """``(steps, model zip)`` of the newest checkpoint in ``run_dir/checkpoints``, if any."""
+    found = checkpoints(run_dir / "checkpoints")
+    return found[-1] if found else None
 
 
 def checkpoint_file(zip_path: Path, kind: str) -> Path:

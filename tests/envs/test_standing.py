@@ -134,7 +134,8 @@ def test_lip_starts_off_centre_when_asked() -> None:
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_public_readouts_match_the_step(env_id):
     """``measure()`` and ``termination()`` (what replay calls) give what ``step`` reports, and
-    ``torque_limits`` is the MJCF's ``ctrlrange``: an action of +-1 is the limit torque."""
+    an action of +-1 is the limit torque of the MJCF's ``ctrlrange``, and ``action_of`` inverts
+    ``torque``."""
     env = gym.make(env_id, random_pushes=False).unwrapped
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.ones(env.action_space.shape))
@@ -142,11 +143,14 @@ def test_public_readouts_match_the_step(env_id):
     np.testing.assert_array_equal(state["com"], info["com"])
     np.testing.assert_array_equal(state["grf"], info["ground_reaction"])
     assert env.termination(state) == info["termination"]
-    lo, hi = env.torque_limits
-    np.testing.assert_array_equal(np.stack([lo, hi], 1), env.model.actuator_ctrlrange)
+    lo, hi = env.model.actuator_ctrlrange.T
     np.testing.assert_array_equal(env.data.ctrl, hi)
     env.step(-np.ones(env.action_space.shape))
     np.testing.assert_array_equal(env.data.ctrl, lo)
+    action = np.linspace(-1.0, 1.0, env.model.nu)
+    np.testing.assert_allclose(env.action_of(env.torque(action)), action, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(env.action_of(np.stack([2 * lo, 2 * hi])), [[-1] * len(lo),
+                                  [1] * len(lo)])  # fmt: skip
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -52,13 +52,10 @@ def _models() -> list[tuple[str, mujoco.MjModel]]:
     out = [("chain", mujoco.MjModel.from_xml_string(CHAIN_XML))]
     if os.path.exists(_walker_path()):
         out.append(("walker2d", mujoco.MjModel.from_xml_path(_walker_path())))
-    try:
-        from bobgym.models import MODELS, load_model
+    from bobgym.catalogue import model_names
+    from bobgym.models import load_model
 
-        for name in MODELS:
-            out.append((name, load_model(name)))
-    except ImportError:  # the models package is not written yet
-        pass
+    out += [(name, load_model(name)) for name in model_names()]
     return out
 
 

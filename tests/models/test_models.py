@@ -6,7 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from bobgym.models import MODELS, custom_numeric, generate_mjcf, load_model, model_hash, model_path
+from bobgym.catalogue import model_names
+from bobgym.models import custom_numeric, generate_mjcf, load_model, model_hash, model_path
 from bobgym.models.posture import foot_angles, home_com, pitch, stand
 
 FOOT = {"fl": 0.23, "hl": 0.081, "al": 0.078, "tl": 0.074, "fh": 0.093, "sh": 0.03}  # paper, m
@@ -124,7 +125,7 @@ def test_reversed_joints_keep_anatomical_signs():
 
 
 def test_model_names_and_hashes():
-    assert {"segmented", "flat", "lip"} <= set(MODELS)
+    assert {"segmented", "flat", "lip"} <= set(model_names())
     assert model_hash("segmented") != model_hash("flat")
     assert len(model_hash("lip")) == 16
     assert model_path("flat").name == "flat_foot_biped.xml"
