@@ -30,6 +30,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="extend each whole-body optimum by velocity continuation (tighter, 4-8x slower)",
     )
     add_problem_options(p)
+    p.add_argument(
+        "--protocol",
+        choices=("bob", "push"),
+        default="bob",
+        help="bob: the Boundary of Balance (COM states); push: the push-protocol boundary J* of "
+        "bobgym evaluate's trials (%(default)s)",
+    )
+    p.add_argument("--pulse-duration", type=float, default=0.1, help="push: pulse, s (0.1)")
+    p.add_argument("--pulse-body", default=None, help="push: pushed body (the env's default)")
+    p.add_argument(
+        "--profile",
+        choices=("paper", "env"),
+        default=None,
+        help="contact profile (default: paper for the BoB, env for the push protocol)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -62,6 +77,8 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.protocol == "push":
+        return run_push_protocol(args)
     from tqdm import tqdm
 
     from bobgym.cli import print_result
@@ -78,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
         torque_model=args.torque_model,
         initial_momentum=args.initial_momentum,
         initial_foot=args.initial_foot,
+        profile=args.profile or "paper",
     )
     check_workers(args.workers)  # before the progress bar shows
     with tqdm(desc=f"BoB {cfg.model}", unit="solve", disable=args.json) as bar:
@@ -100,5 +118,41 @@ def run(args: argparse.Namespace) -> int:
         lines.append(
             f"{p['x']:9.3f} {f(p['v_min'])} {f(p['v_max'])}  {p['status_min']} / {p['status_max']}"
         )
+    print_result(result, args.json, "\n".join(lines))
+    return 0
+
+
+def run_push_protocol(args: argparse.Namespace) -> int:
+    """``bobgym bob --protocol push``: the push-protocol boundary J* per (x~, direction)."""
+    from tqdm import tqdm
+
+    from bobgym.cli import print_result
+    from bobgym.labelers.push_boundary import PushConfig, run_push
+    from bobgym.parallel import check_workers
+
+    cfg = PushConfig(
+        model=args.model,
+        duration=args.pulse_duration,
+        body=args.pulse_body,
+        profile=args.profile or "env",
+        torque_model=args.torque_model,
+        spacing=args.spacing,
+        max_points=args.max_points,
+    )
+    check_workers(args.workers)
+    with tqdm(desc=f"push boundary {cfg.model}", unit="solve", disable=args.json) as bar:
+        result = run_push(cfg, out=args.out, workers=args.workers, progress=bar.update)
+    ok = sum(p["status"] == "ok" for p in result["points"])
+    lines = [
+        f"push-protocol boundary of {cfg.model} (hash {result['model_hash']}, {cfg.duration} s "
+        f"pulse on {cfg.body}, profile {cfg.profile}, torque model {cfg.torque_model}): {ok} "
+        f"valid of {result['solves']} solves, wall {result['wall_s']:.1f} s, median solve "
+        f"{result['median_solve_s']:.3f} s",
+        f"{'x~ (m)':>9} {'lean':>8} {'dir':>4} {'J* (N s)':>9}  status",
+    ]
+    for p in result["points"]:
+        j = f"{p['value']:9.2f}" if p["value"] is not None else f"{'-':>9}"
+        d = "fwd" if p["direction"] == "max" else "bwd"
+        lines.append(f"{p['x']:9.3f} {p['lean']:8.4f} {d:>4} {j}  {p['status']}")
     print_result(result, args.json, "\n".join(lines))
     return 0

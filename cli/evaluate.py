@@ -1,4 +1,4 @@
-"""``bobgym evaluate``: score an agent against the Boundary of Balance (docs/training.md)."""
+"""``bobgym evaluate``: score an agent against the push-protocol boundary (docs/training.md)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,9 @@ from bobgym import catalogue
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register the ``evaluate`` sub-command."""
-    p = subparsers.add_parser("evaluate", help="score an agent against the BoB of its model")
+    p = subparsers.add_parser(
+        "evaluate", help="score an agent against the push-protocol boundary of its model"
+    )
     p.add_argument("--env", required=True, help=", ".join(catalogue.env_ids(scored=True)))
     p.add_argument(
         "--agent",
@@ -18,10 +20,19 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="pretrained, baseline, or a run directory / model zip (a pickle: trusted files only)",
     )
     p.add_argument(
-        "--bob", type=Path, default=None, help="BoB dataset (default runs/<model>.parquet)"
+        "--push",
+        type=Path,
+        default=None,
+        help="push-protocol boundary (default runs/<model>.push.parquet)",
+    )
+    p.add_argument(
+        "--bob",
+        type=Path,
+        default=None,
+        help="BoB dataset for the secondary scores (default runs/<model>.parquet if present)",
     )
     p.add_argument("--workers", type=int, default=1, help="processes")
-    p.add_argument("--plot", type=Path, default=None, help="(x, xdot) figure of the trials (PNG)")
+    p.add_argument("--plot", type=Path, default=None, help="figure of the trials (PNG)")
     p.add_argument("--trials", type=Path, default=None, help="write every trial as JSON lines")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -29,43 +40,58 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import json
-    from functools import partial
 
     from bobgym.cli import print_result
-    from bobgym.evaluation.scoring import benchmark, evaluate, load_region, trial_rows
+    from bobgym.evaluation.scoring import env_factory, evaluate, find_region, load_push, trial_rows
     from bobgym.training.agents import AgentSpec
-    from bobgym.training.train import make_env
 
-    _, bracket = benchmark(args.env)
-    region = load_region(args.env, args.bob)
-    env_factory = partial(make_env, args.env, {"random_pushes": False, "reset_noise_scale": 0.0})
+    boundary = load_push(args.env, args.push)
+    region = find_region(args.env, args.bob)
+    make_env = env_factory(args.env, boundary)
     agent = AgentSpec(args.agent, args.env)
-    env = env_factory()
+    env = make_env()
     agent(env)  # load once here: a bad agent fails before any worker starts
-    joint = env.unwrapped.LEAN_JOINT
     env.close()
-    result = evaluate(args.env, args.agent, region, env_factory, agent, (joint, bracket),
-                      workers=args.workers)  # fmt: skip
+    result = evaluate(args.env, args.agent, boundary, make_env, agent, workers=args.workers,
+                      region=region)  # fmt: skip
     if args.plot is not None:
         from bobgym.evaluation.plot import plot_evaluation
 
-        plot_evaluation(region, result, args.plot)
+        plot_evaluation(result, args.plot, region)
     if args.trials is not None:
-        rows = trial_rows(region, result.outcomes)
+        rows = trial_rows(result.outcomes, region)
         args.trials.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    print_result(result.scores, args.json, summary(result, boundary, args.workers))
+    return 0
+
+
+def summary(result, boundary, workers: int) -> str:
+    """The human-readable scores."""
+    from bobgym.evaluation.scoring import Protocol
+
     s = result.scores
     pct = lambda v: "n/a" if v is None else f"{100 * v:.1f} %"  # noqa: E731
-    human = "\n".join(
-        [
-            f"{s['env']}, agent {s['agent']}: {len(result.outcomes)} trials in "
-            f"{result.wall_s:.1f} s ({result.trials_per_s:.1f} trials/s, {args.workers} workers)",
-            f"coverage {pct(s['coverage'])} of {s['n_inside']} states inside the BoB, "
-            f"excess {pct(s['excess'])} of {s['n_outside']} outside ({s['n_unlabeled']} "
-            "unlabelled: the BoB is unknown there)",
-            f"largest survivable 100 ms push at home: forward {s['max_impulse_forward_Ns']:.2f} "
-            f"N s, backward {s['max_impulse_backward_Ns']:.2f} N s",
-        ]
-        + ([f"lean cannot reach x~ = {result.skipped} m (skipped)"] if result.skipped else [])
-    )
-    print_result(s, args.json, human)
-    return 0
+    num = lambda v, unit="": "n/a" if v is None else f"{v:.2f}{unit}"  # noqa: E731
+    pulse = f"{1000 * boundary.duration:.0f} ms pulse on {boundary.body}"
+    lines = [
+        f"{s['env']}, agent {s['agent']}: {s['n_trials']} trials ({result.runs} runs with the "
+        f"searches) in {result.wall_s:.1f} s ({result.runs_per_s:.1f} runs/s, {workers} workers)",
+        f"push-protocol boundary ({pulse}): {s['n_points']} points, "
+        f"{s['n_points_unsolved']} unsolved by the labeler",
+        f"coverage {pct(s['coverage'])} of {s['n_within']} trials with J <= J*, "
+        f"excess {pct(s['excess'])} of {s['n_beyond']} with J > {Protocol().over} J* "
+        f"({s['n_excess_trials']} excess trials)",
+        f"median efficiency J_agent / J*: forward {num(s['median_efficiency_forward'])}, "
+        f"backward {num(s['median_efficiency_backward'])}",
+        f"largest survivable impulse at home: forward {num(s['max_impulse_forward_Ns'], ' N s')}, "
+        f"backward {num(s['max_impulse_backward_Ns'], ' N s')}",
+    ]
+    if s["n_bob_inside"] is None:
+        lines.append("COM-plane BoB: no dataset (pass --bob PATH)")
+    else:
+        lines.append(
+            f"COM-plane BoB: coverage {pct(s['bob_coverage'])} of {s['n_bob_inside']} inside, "
+            f"excess {pct(s['bob_excess'])} of {s['n_bob_outside']} outside "
+            f"({s['n_bob_unlabeled']} unlabelled)"
+        )
+    return "\n".join(lines)

@@ -3,19 +3,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from bobgym.models.stance import RestRule
 
-@dataclass(frozen=True)
-class RestRule:
-    """At rest: the COM slower than ``speed`` for ``duration`` s; upright: the COM at least
-    ``height`` times its initial height."""
-
-    speed: float = 0.02  # m/s
-    duration: float = 0.3  # s
-    height: float = 0.95  # fraction of the initial COM height
+__all__ = ["RestRule", "RestTracker"]
 
 
 class RestTracker:

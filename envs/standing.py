@@ -13,12 +13,13 @@ from gymnasium.utils import EzPickle
 
 from bobgym.envs.base import BobgymEnv, PushSchedule, validate_action
 from bobgym.models import custom_numeric, model_path
-from bobgym.models.contact_modes import contact_mode
 from bobgym.models.posture import ROOT_JOINTS, foot_angles, foot_bodies, home_com
+from bobgym.models.stance import ENV
 from bobgym.models.strength import DEFAULT_TORQUE_MODEL, Strength, check_torque_model
 
 SOLE_POINTS = ("heel", "ball", "toe")  # contact geoms, in observation order
 SOLE_SITES = {"heel": "heel", "ball": "ball", "toe": "toe_tip"}
+FORCE_TOL = 1e-6  # fraction of m g: round-off of the summed contact forces in the friction test
 
 _DOC = """
     ## Action space
@@ -59,9 +60,12 @@ _DOC = """
     *terminated* on a fall (a floor contact of any geom but the sole points, or the COM below
     ``fall_height``) or a stance change (a sole point in contact has slid more than ``max_slip``
     from its home place, the foot has no ground contact, or the contact mode left the env's
-    allowed modes); ``info["termination"]`` names the cause. The contact mode comes from the
-    foot and toe angles (``bobgym.models.contact_modes``); a link with two sole points on the
-    ground counts as flat. *truncated* by the time limit
+    allowed modes, or the ground force left the friction cone); ``info["termination"]`` names
+    the cause. These stance rules are the ``env`` contact profile of ``bobgym.models.stance``
+    (``env.profile``), the same the labeler imposes on ground truth scored in this env: the contact
+    mode comes from the foot and toe angles with the bands that the rigid MuJoCo foot realises
+    (soft-contact penetration, no heel-pad roll), and a link with two sole points on the ground
+    counts as flat. *truncated* by the time limit
     (``max_episode_steps`` = 1000, i.e. 10 s).
 
     ## Pushes (two kinds; they are not the same thing)
@@ -203,6 +207,9 @@ class StandingEnv(BobgymEnv):
         self._torque_lo = -m.actuator_ctrlrange[:, 0]
         self._torque_hi = m.actuator_ctrlrange[:, 1]
         self.strength = Strength(m, self._torque_model)
+        self.mu = custom_numeric(m, "friction_mu")
+        #: the stance rules (``bobgym.models.stance``): the env profile, this foot's modes
+        self.profile = ENV.with_modes(self.ALLOWED_MODES, self._max_slip)
         self._applied = np.zeros(m.nu)
         joints = m.actuator_trnid[:, 0]
         self._joint_qpos = m.jnt_qposadr[joints].copy()
@@ -374,14 +381,7 @@ class StandingEnv(BobgymEnv):
             cop_num += positions[i, 0] * force[2]
         fz = sole_force[:, 1].sum()
         theta_foot, theta_toe = foot_angles(m, d, self._foot_bodies)
-        # Two sole points on the ground make their link flat: what is left of its angle is the
-        # soft contacts' sub-millimetre penetration, not a rotation (it would read as mode 3).
-        heel, ball, toe = self._point_slots
-        if ball is not None and in_contact[ball]:
-            if heel is not None and in_contact[heel]:
-                theta_foot = 0.0
-            if toe is not None and in_contact[toe]:
-                theta_toe = 0.0
+        touching = tuple(slot is not None and bool(in_contact[slot]) for slot in self._point_slots)
         return {
             "com": d.subtree_com[self._root, ::2].copy(),
             "com_vel": d.subtree_linvel[self._root, ::2].copy(),
@@ -390,7 +390,7 @@ class StandingEnv(BobgymEnv):
             "other_contact": other_contact,
             "cop": cop_num / fz if fz > 1e-6 else float("nan"),
             "grf": sole_force.sum(axis=0),
-            "mode": contact_mode(theta_foot, theta_toe),
+            "mode": self.profile.mode(theta_foot, theta_toe, touching),
         }
 
     def _obs(self, state: dict) -> np.ndarray:
@@ -420,11 +420,10 @@ class StandingEnv(BobgymEnv):
         if not state["in_contact"].any():
             return "stance change: the foot lost ground contact"
         slip = np.abs(self.data.site_xpos[self._sole_sites, 0] - self._home_sites)
-        if np.any(slip[state["in_contact"]] > self._max_slip):
-            return f"stance change: the foot slid more than {self._max_slip} m"
-        if state["mode"] not in self.ALLOWED_MODES:
-            return f"stance change: contact mode {state['mode']} not in {self.ALLOWED_MODES}"
-        return None
+        fx, fz = state["grf"] / (self.mass * self.gravity)
+        return self.profile.verdict(
+            state["mode"], fz, fx, self.mu, float(slip[state["in_contact"]].max()), FORCE_TOL
+        )
 
     def _info(self, state: dict, terms: dict, termination: str | None) -> dict:
         t = self._step_count * self.model.opt.timestep
@@ -500,7 +499,6 @@ class LIPStandEnv(StandingEnv):
 
     def _setup_indices(self, push_body: str) -> None:
         self.lip_height = custom_numeric(self.model, "lip_y0")
-        self.mu = custom_numeric(self.model, "friction_mu")
         super()._setup_indices(push_body)
 
     def measure(self) -> dict:

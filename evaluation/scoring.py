@@ -1,37 +1,40 @@
-"""Score an agent against the Boundary of Balance of its model (``bobgym evaluate``).
+"""Score an agent against the push-protocol boundary of its model (``bobgym evaluate``).
 
 The protocol (docs/training.md has the full text and the reasons for each number):
 
-1. **Postures.** One per sampled COM position x~ of the BoB dataset (its whole grid, including
-   the samples where no value was found, whose states are all outside). The canonical lean is an
-   *ankle-strategy lean*: the body rotates rigidly about the ankle (all other joints at 0, foot
-   flat), the ankle angle found by bisection so that the COM is at x~ (the LIP: its mass moved to
-   x~). Positions the lean cannot reach are skipped. The model starts at rest.
-2. **Push.** A trunk force pulse (env reset option ``push``) of ``duration`` = 100 ms from t = 0,
-   forward or backward, with ``n_magnitudes`` magnitudes per direction evenly spaced up to the one
-   whose nominal velocity change ``J / m`` is ``1 + beyond`` (130 %) times the BoB's largest
-   velocity in that direction.
-3. **Label.** The COM state (x, xdot) at the end of the pulse is inside the BoB if its x lies
-   within the x-extent where both extremes were solved and ``v_min(x) <= xdot <= v_max(x)``
-   (linear interpolation between samples); the signed margin is ``min(xdot - v_min, v_max -
-   xdot)`` (none outside the x-extent).
-4. **Run.** The agent acts from t = 0 until the model settles (COM speed below ``rest.speed`` for
+1. **Points.** One per row of the push-protocol dataset (``bobgym bob --protocol push``): a
+   canonical lean x~ (joint ``lean_joint`` of the boundary at its ``lean``, every other joint at
+   0, foot flat, at rest) and a direction, with J* the largest impulse from which the labeler
+   found a recovery. The lean is the row's, not solved again: the labeler's starting state.
+2. **Trials.** At every point with a J* > 0, a force pulse of the boundary's ``duration`` on its
+   ``body`` from t = 0 with the impulses ``J = f J*`` for each of the protocol's ``fractions``.
+   A point the labeler did not solve (no J*) has no trials (``n_points_unsolved``); at J* = 0 every
+   fraction is 0, so there are no trials either, only the search of step 4.
+3. **Run.** The agent acts from t = 0 until the model settles (COM speed below ``rest.speed`` for
    ``rest.duration``, :class:`bobgym.envs.rest.RestRule`), the env terminates (a fall or a stance
    change, the env's own rules) or ``horizon`` s after the pulse. **Recovered** = settled, never
    terminated, COM height at least ``rest.height`` times its initial height (upright rest).
-5. **Scores.** ``coverage`` = recovered fraction of the inside states, ``excess`` = recovered
-   fraction of the outside states; the largest survivable impulse each way at the home posture:
-   scan the magnitude grid upward to its first failure, then bisect to ``impulse_tol``.
+4. **Search.** The agent's largest survivable impulse J_agent at each point: the trials' impulses
+   scanned upward to the first failure, then bisection to ``impulse_tol`` (at J* = 0 the fractions
+   of the direction's largest J*). It is at most the grid's top (``capped``: a lower bound).
+5. **Scores.** ``coverage`` = recovered fraction of the trials with J <= J*; ``excess`` =
+   recovered fraction of those with J > ``over`` J*, each recovered one listed (an excess trial
+   means the labeler's optimum was only local); efficiency J_agent / J* per point and its median
+   per direction. Secondary: the COM-plane Boundary of Balance (:class:`Region`) labels each
+   trial's COM state (x, xdot) at the end of the pulse, ``bob_coverage`` / ``bob_excess`` the
+   recovered fractions of the inside / outside ones.
 
-The env and the agent come from factories, so a test can inject a scripted pair.
+The env and the agent come from factories, so a test can inject a scripted pair; the env must
+push the boundary's body (:func:`env_factory`).
 """
 
 from __future__ import annotations
 
 import math
+import statistics
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
@@ -39,22 +42,47 @@ import numpy as np
 
 from bobgym import catalogue
 from bobgym.envs.rest import RestRule, RestTracker
+from bobgym.labelers.push_boundary import PushBoundary, PushPoint
 from bobgym.parallel import check_workers, map_tasks
 
-SCORE_KEYS = ("env", "agent", "coverage", "excess", "n_inside", "n_outside", "n_unlabeled",
-              "max_impulse_forward_Ns", "max_impulse_backward_Ns")  # fmt: skip
+SCORE_KEYS = (
+    "env", "agent", "coverage", "excess", "n_trials", "n_within", "n_beyond", "n_excess_trials",
+    "median_efficiency_forward", "median_efficiency_backward", "max_impulse_forward_Ns",
+    "max_impulse_backward_Ns", "n_points", "n_points_unsolved", "bob_coverage", "bob_excess",
+    "n_bob_inside", "n_bob_outside", "n_bob_unlabeled", "points", "excess_trials",
+)  # fmt: skip
+#: keys of a ``points`` row and of an ``excess_trials`` row
+POINT_KEYS = ("x", "lean", "direction", "J_star_Ns", "J_agent_Ns", "efficiency", "capped")
+EXCESS_KEYS = ("x", "direction", "J_Ns", "J_star_Ns")
+BOB_KEYS = ("bob_coverage", "bob_excess", "n_bob_inside", "n_bob_outside", "n_bob_unlabeled")
 
 
 @dataclass(frozen=True)
 class Protocol:
-    """The numbers of the protocol (module docstring)."""
+    """The numbers of the protocol (module docstring); ``duration`` None: the boundary's."""
 
-    duration: float = 0.1  # s, pulse length
-    n_magnitudes: int = 20  # per direction
-    beyond: float = 0.3  # the grid reaches (1 + beyond) x the BoB's velocity range
+    duration: float | None = None  # s, pulse length: must be the boundary's
+    fractions: tuple[float, ...] = (0.25, 0.5, 0.75, 0.9, 1.0, 1.1, 1.25, 1.5)  # J / J*
+    over: float = 1.05  # excess trials: J > over J*
     horizon: float = 5.0  # s after the pulse
     rest: RestRule = RestRule()  # upright rest, the env's success criterion
     impulse_tol: float = 0.25  # N s, bisection tolerance
+
+    def __post_init__(self) -> None:
+        f = tuple(self.fractions)
+        if not f or f[0] <= 0 or any(b <= a for a, b in zip(f, f[1:])):
+            raise ValueError(f"fractions must be positive and ascending, got {f}")
+        if f[-1] <= self.over:
+            raise ValueError(f"fractions need one above over = {self.over}, got {f}")
+
+    def for_boundary(self, boundary: PushBoundary) -> Protocol:
+        """This protocol with the boundary's pulse duration (a ValueError if it names another)."""
+        if self.duration is not None and not math.isclose(self.duration, boundary.duration):
+            raise ValueError(
+                f"protocol pulse duration {self.duration} s is not the boundary's "
+                f"{boundary.duration} s (its J* hold for that pulse only)"
+            )
+        return replace(self, duration=float(boundary.duration))
 
 
 @dataclass(frozen=True)
@@ -121,10 +149,16 @@ def _interp(x: float, xs: np.ndarray, vs: np.ndarray) -> float | None:
 
 @dataclass(frozen=True)
 class Trial:
-    x_target: float  # m, the posture's COM x (None-like NaN: the home posture)
-    lean: float | None  # lean coordinate value; None = home posture
+    x_target: float  # m, x~ of the boundary point
+    lean: float  # the lean joint's value
     direction: int  # +1 forward, -1 backward
-    magnitude: float  # N
+    impulse: float  # N s, J
+    target: float  # N s, J* of the point
+
+    @property
+    def ratio(self) -> float:
+        """J / J* (NaN at J* = 0)."""
+        return self.impulse / self.target if self.target > 0 else math.nan
 
 
 @dataclass(frozen=True)
@@ -135,6 +169,32 @@ class Outcome:
     recovered: bool
     termination: str | None
     seconds: float  # simulated time of the run
+
+
+@dataclass(frozen=True)
+class Search:
+    """One boundary point's work: the ascending impulse ``grid`` of its J_agent scan, each also a
+    scored trial if ``scored`` (the fractions of J*)."""
+
+    point: PushPoint
+    grid: tuple[float, ...]
+    scored: bool
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """A point's scored trials, the agent's largest survivable impulse and the runs it took."""
+
+    point: PushPoint
+    outcomes: tuple[Outcome, ...]
+    j_agent: float  # N s
+    capped: bool  # J_agent is the grid's top: the agent survived it all (a lower bound)
+    runs: int
+
+    @property
+    def efficiency(self) -> float | None:
+        """J_agent / J* (None at J* = 0)."""
+        return self.j_agent / self.point.impulse if self.point.impulse else None
 
 
 class Runner:
@@ -154,12 +214,9 @@ class Runner:
 
     def run(self, trial: Trial) -> Outcome:
         p = self.protocol
-        push = {"magnitude": trial.magnitude, "direction": trial.direction,
+        push = {"magnitude": trial.impulse / p.duration, "direction": trial.direction,
                 "duration": p.duration, "onset": 0.0}  # fmt: skip
-        options = {"push": push}
-        if trial.lean is not None:
-            options["joints"] = {self.joint: trial.lean}
-        obs, info = self.reset(options)
+        obs, info = self.reset({"push": push, "joints": {self.joint: trial.lean}})
         rest = RestTracker(p.rest, self.dt, info["com"][1])
         pulse = round(p.duration / self.dt)
         termination, post = None, None
@@ -181,14 +238,21 @@ class Runner:
         _, info = self.reset({"joints": {self.joint: lean}})
         return float(info["com"][0])
 
-    def max_impulse(self, direction: int, magnitudes: tuple[float, ...]) -> float:
-        """Largest survivable impulse (N s) at home: grid scan to the first failure, bisection."""
+    def search(self, task: Search) -> PointResult:
+        """The scored trials of a point, then its J_agent (reusing their outcomes)."""
+        p = task.point
+        trial = partial(Trial, p.x, p.lean, p.direction, target=p.impulse)
+        outcomes = tuple(self.run(trial(j)) for j in task.grid) if task.scored else ()
+        known = {o.trial.impulse: o.recovered for o in outcomes}
 
-        def survives(force: float) -> bool:
-            return self.run(Trial(math.nan, None, direction, force)).recovered
+        def survives(impulse: float) -> bool:
+            if impulse not in known:
+                known[impulse] = self.run(trial(impulse)).recovered
+            return known[impulse]
 
-        tol = self.protocol.impulse_tol / self.protocol.duration
-        return grid_then_bisect(survives, magnitudes, tol) * self.protocol.duration
+        j_agent = grid_then_bisect(survives, task.grid, self.protocol.impulse_tol)
+        top = task.grid[-1] if task.grid else 0.0
+        return PointResult(p, outcomes, j_agent, j_agent >= top, len(known))
 
 
 def grid_then_bisect(
@@ -227,14 +291,19 @@ def solve_lean(com_x: Callable[[float], float], x_target: float, bracket: tuple[
     return 0.5 * (lo + hi)
 
 
-def magnitudes(
-    region: Region, mass: float, protocol: Protocol, direction: int
-) -> tuple[float, ...]:
-    """The force grid (N) of one direction: up to ``(1 + beyond) m |v_extreme| / duration``."""
-    extreme = region.v_max.max() if direction > 0 else -region.v_min.min()
-    top = (1 + protocol.beyond) * mass * max(float(extreme), 0.0) / protocol.duration
-    n = protocol.n_magnitudes
-    return tuple(top * k / n for k in range(1, n + 1))
+def searches(boundary: PushBoundary, protocol: Protocol) -> list[Search]:
+    """The work of every solved point: trials at the fractions of J*; at J* = 0 no trials and a
+    J_agent grid of the fractions of the direction's largest J* (none if that is 0 too)."""
+    largest = {d: max((p.impulse for p in boundary.points if p.direction == d and p.impulse),
+                      default=0.0) for d in (1, -1)}  # fmt: skip
+    tasks = []
+    for p in boundary.points:
+        if p.impulse is None:
+            continue
+        scale = p.impulse if p.impulse > 0 else largest[p.direction]
+        grid = tuple(f * scale for f in protocol.fractions) if scale > 0 else ()
+        tasks.append(Search(p, grid, scored=p.impulse > 0))
+    return tasks
 
 
 # --- worker processes -----------------------------------------------------------------------
@@ -245,89 +314,132 @@ def _worker(*args) -> Runner:
     return Runner(*args)
 
 
-def _task(runner: Runner, task: Trial | tuple[int, tuple[float, ...]]) -> Outcome | float:
-    """A trial's outcome, or the largest survivable impulse of a ``(direction, grid)`` job."""
-    return runner.run(task) if isinstance(task, Trial) else runner.max_impulse(*task)
+def _task(runner: Runner, task: Search) -> PointResult:
+    return runner.search(task)
 
 
 @dataclass
 class Evaluation:
-    """Scores (the ``--json`` object), every trial and the cost of the run."""
+    """Scores (the ``--json`` object), every scored trial, every point and the cost of the run."""
 
     scores: dict
     outcomes: list[Outcome]
-    skipped: list[float]  # x~ the canonical lean cannot reach
+    points: list[PointResult]
     wall_s: float
 
     @property
-    def trials_per_s(self) -> float:
-        return len(self.outcomes) / self.wall_s if self.wall_s > 0 else math.nan
+    def runs(self) -> int:
+        """Simulated runs: the scored trials and the searches' extra ones."""
+        return sum(r.runs for r in self.points)
+
+    @property
+    def runs_per_s(self) -> float:
+        return self.runs / self.wall_s if self.wall_s > 0 else math.nan
 
 
 def evaluate(
     env_id: str,
     agent_name: str,
-    region: Region,
+    boundary: PushBoundary,
     make_env: Callable,
     make_agent: Callable,
-    lean: tuple[str, tuple[float, float]],
     protocol: Protocol = Protocol(),
     workers: int = 1,
+    region: Region | None = None,
 ) -> Evaluation:
-    """Run the protocol; ``lean`` = (lean coordinate, bracket). Factories must be picklable for
-    ``workers > 1`` (each worker builds its own env and agent)."""
+    """Run the protocol against ``boundary`` (and label the trials with the BoB ``region`` if
+    given). ``make_env`` must build an env pushing ``boundary.body`` (:func:`env_factory`);
+    factories must be picklable for ``workers > 1`` (each worker builds its own env and agent)."""
     check_workers(workers)
     t0 = time.perf_counter()
-    joint, bracket = lean
-    runner = Runner(make_env, make_agent, joint, protocol)
-    mass = float(runner.env.unwrapped.mass)
-    grids = {d: magnitudes(region, mass, protocol, d) for d in (1, -1)}
-    trials, skipped = [], []
-    for x in region.grid:
-        value = solve_lean(runner.com_x, float(x), bracket)
-        if value is None:
-            skipped.append(float(x))
-            continue
-        trials += [Trial(float(x), value, d, f) for d in (1, -1) for f in grids[d]]
-    jobs = [(1, grids[1]), (-1, grids[-1])]
+    protocol = protocol.for_boundary(boundary)
+    tasks = searches(boundary, protocol)
+    setup = (make_env, make_agent, boundary.lean_joint, protocol)
     if workers == 1:  # this process's runner does the work
-        results = map_tasks(partial(_task, runner), jobs + trials)
+        runner = Runner(*setup)
+        results = map_tasks(runner.search, tasks)
+        runner.env.close()
     else:
-        results = map_tasks(_task, jobs + trials, workers, _worker,
-                            (make_env, make_agent, joint, protocol))  # fmt: skip
-    runner.env.close()
-    impulses, outcomes = results[: len(jobs)], results[len(jobs) :]
-    scores = score(env_id, agent_name, region, outcomes, impulses)
-    return Evaluation(scores, outcomes, skipped, time.perf_counter() - t0)
+        results = map_tasks(_task, tasks, workers, _worker, setup)
+    scores = score(env_id, agent_name, boundary, results, protocol, region)
+    outcomes = [o for r in results for o in r.outcomes]
+    return Evaluation(scores, outcomes, results, time.perf_counter() - t0)
 
 
-def score(env_id: str, agent: str, region: Region, outcomes: list[Outcome],
-          impulses: list[float]) -> dict:  # fmt: skip
+def score(env_id: str, agent: str, boundary: PushBoundary, results: list[PointResult],
+          protocol: Protocol, region: Region | None = None) -> dict:  # fmt: skip
     """The scores object (keys :data:`SCORE_KEYS`)."""
-    labels = [region.label(o.x, o.xdot)[0] for o in outcomes]
-    inside = [o.recovered for o, a in zip(outcomes, labels) if a is True]
-    outside = [o.recovered for o, a in zip(outcomes, labels) if a is False]
-    frac = lambda hits: sum(hits) / len(hits) if hits else None  # noqa: E731
+    outcomes = [o for r in results for o in r.outcomes]
+    within = [o.recovered for o in outcomes if o.trial.impulse <= o.trial.target]
+    beyond = [o for o in outcomes if o.trial.impulse > protocol.over * o.trial.target]
+    excess = [o.trial for o in beyond if o.recovered]
     return {
         "env": env_id,
         "agent": agent,
-        "coverage": frac(inside),
-        "excess": frac(outside),
-        "n_inside": len(inside),
-        "n_outside": len(outside),
-        "n_unlabeled": len(outcomes) - len(inside) - len(outside),
-        "max_impulse_forward_Ns": impulses[0],
-        "max_impulse_backward_Ns": impulses[1],
+        "coverage": _fraction(within),
+        "excess": _fraction([o.recovered for o in beyond]),
+        "n_trials": len(outcomes),
+        "n_within": len(within),
+        "n_beyond": len(beyond),
+        "n_excess_trials": len(excess),
+        "median_efficiency_forward": _median_efficiency(results, 1),
+        "median_efficiency_backward": _median_efficiency(results, -1),
+        "max_impulse_forward_Ns": _home_impulse(results, 1),
+        "max_impulse_backward_Ns": _home_impulse(results, -1),
+        "n_points": len(boundary.points),
+        "n_points_unsolved": sum(p.impulse is None for p in boundary.points),
+        **bob_scores(region, outcomes),
+        "points": [point_row(r) for r in results],
+        "excess_trials": [
+            dict(zip(EXCESS_KEYS, (t.x_target, t.direction, t.impulse, t.target))) for t in excess
+        ],
     }
 
 
-def trial_rows(region: Region, outcomes: list[Outcome]) -> list[dict]:
-    """One flat dict per trial, with its BoB label (for files and plots)."""
+def _fraction(hits: list[bool]) -> float | None:
+    return sum(hits) / len(hits) if hits else None
+
+
+def _median_efficiency(results: list[PointResult], direction: int) -> float | None:
+    values = [r.efficiency for r in results if r.point.direction == direction]
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
+def _home_impulse(results: list[PointResult], direction: int) -> float | None:
+    """J_agent at the point of ``direction`` whose lean is nearest 0 (the home posture)."""
+    same = [r for r in results if r.point.direction == direction]
+    return min(same, key=lambda r: abs(r.point.lean)).j_agent if same else None
+
+
+def point_row(result: PointResult) -> dict:
+    """One ``points`` row (keys :data:`POINT_KEYS`)."""
+    p = result.point
+    return dict(zip(POINT_KEYS, (p.x, p.lean, p.direction, p.impulse, result.j_agent,
+                                 result.efficiency, result.capped)))  # fmt: skip
+
+
+def bob_scores(region: Region | None, outcomes: list[Outcome]) -> dict:
+    """The secondary COM-plane scores (keys :data:`BOB_KEYS`; all None without a BoB)."""
+    if region is None:
+        return dict.fromkeys(BOB_KEYS)
+    labels = [region.label(o.x, o.xdot)[0] for o in outcomes]
+    inside = [o.recovered for o, a in zip(outcomes, labels) if a is True]
+    outside = [o.recovered for o, a in zip(outcomes, labels) if a is False]
+    counts = (len(inside), len(outside), len(outcomes) - len(inside) - len(outside))
+    return dict(zip(BOB_KEYS, (_fraction(inside), _fraction(outside), *counts)))
+
+
+def trial_rows(outcomes: list[Outcome], region: Region | None = None) -> list[dict]:
+    """One flat dict per scored trial, with its J / J* and its BoB label (for files and plots)."""
     rows = []
     for o in outcomes:
-        inside, margin = region.label(o.x, o.xdot)
-        rows.append({**asdict(o.trial), "x": o.x, "xdot": o.xdot, "inside": inside,
-                     "margin": margin, "recovered": o.recovered, "termination": o.termination,
+        t = o.trial
+        inside, margin = region.label(o.x, o.xdot) if region is not None else (None, None)
+        rows.append({"x_target": t.x_target, "lean": t.lean, "direction": t.direction,
+                     "J_Ns": t.impulse, "J_star_Ns": t.target, "ratio": t.ratio, "x": o.x,
+                     "xdot": o.xdot, "bob_inside": inside, "bob_margin": margin,
+                     "recovered": o.recovered, "termination": o.termination,
                      "seconds": o.seconds})  # fmt: skip
     return rows
 
@@ -341,6 +453,40 @@ def benchmark(env_id: str) -> tuple[str, tuple[float, float]]:
             f"{', '.join(catalogue.env_ids(scored=True))}"
         )
     return spec.model, spec.lean_bracket
+
+
+def env_factory(env_id: str, boundary: PushBoundary) -> Callable:
+    """A picklable factory of ``env_id`` for the protocol: no random pushes, no reset noise, the
+    pulse on the boundary's body."""
+    from bobgym.training.train import make_env
+
+    kwargs = {"random_pushes": False, "reset_noise_scale": 0.0, "push_body": boundary.body}
+    return partial(make_env, env_id, kwargs)
+
+
+def load_push(env_id: str, path: Path | None = None) -> PushBoundary:
+    """The push-protocol boundary of ``env_id``'s model from ``path`` (default
+    ``runs/<model>.push.parquet``)."""
+    from bobgym.labelers.push_boundary import default_push_dataset, load_push_boundary
+
+    model = benchmark(env_id)[0]
+    path = Path(path) if path is not None else default_push_dataset(model)
+    if not path.exists():
+        raise ValueError(
+            f"no push-protocol boundary at {path}: compute it with `bobgym bob --model {model} "
+            f"--protocol push --out {path}` or pass --push PATH"
+        )
+    return load_push_boundary(path, model)
+
+
+def find_region(env_id: str, path: Path | None = None) -> Region | None:
+    """The BoB of ``env_id`` from ``path`` (:func:`load_region`); without ``path``, from the
+    default dataset if there is one (None otherwise: the BoB scores are secondary)."""
+    from bobgym.labelers.bob import default_dataset
+
+    if path is None and not default_dataset(benchmark(env_id)[0]).exists():
+        return None
+    return load_region(env_id, path)
 
 
 def load_region(env_id: str, path: Path | None = None) -> Region:

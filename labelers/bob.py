@@ -29,6 +29,7 @@ from bobgym.labelers.ocp.transcription import BobProblem, Pair, PointResult, Tra
 from bobgym.labelers.ocp.wholebody import DEFAULT_INITIAL_MOMENTUM, WholeBodyProblem, initial_state
 from bobgym.models import custom_numeric, load_model, model_hash
 from bobgym.models.posture import home_com
+from bobgym.models.stance import profile as contact_profile
 from bobgym.models.strength import DEFAULT_TORQUE_MODEL, check_torque_model
 from bobgym.parallel import check_workers, map_tasks
 
@@ -95,12 +96,14 @@ class BobConfig:
     torque_model: str = DEFAULT_TORQUE_MODEL
     initial_momentum: str = DEFAULT_INITIAL_MOMENTUM
     initial_foot: str | None = None  # None: the problem's default for the initial momentum
+    profile: str = "paper"  # contact profile (bobgym.models.stance): the paper's reproduction
 
     def __post_init__(self) -> None:
         if not self.spacing > 0:
             raise ValueError(f"spacing must be > 0, got {self.spacing}")
         bob_model(self.model)
         check_torque_model(self.torque_model)
+        contact_profile(self.profile)
         momentum, foot = initial_state(self.initial_momentum, self.initial_foot)
         object.__setattr__(self, "initial_foot", foot)
         if self.y is None:
@@ -128,7 +131,7 @@ class BobConfig:
 
 
 #: the whole-body problem's options that a dataset row records
-PROBLEM_OPTIONS = ("torque_model", "initial_momentum", "initial_foot")
+PROBLEM_OPTIONS = ("torque_model", "initial_momentum", "initial_foot", "profile")
 
 
 def make_problem(name: str, **options: float | str) -> BobProblem:

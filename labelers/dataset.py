@@ -39,6 +39,7 @@ ROW_SCHEMA = pa.schema(
         ("torque_model", pa.string()),
         ("initial_momentum", pa.string()),
         ("initial_foot", pa.string()),
+        ("profile", pa.string()),  # contact profile (bobgym.models.stance)
     ]
 )
 TRAJ_SCHEMA = pa.schema(
@@ -80,12 +81,12 @@ def key(row: dict) -> tuple[str, float, float, str]:
     return (row["model"], round(float(row["x"]), 4), round(float(row["y"]), 4), row["direction"])
 
 
-def write_part(out: Path, row: dict, traj: dict) -> None:
+def write_part(out: Path, row: dict, traj: dict, schema: pa.Schema = ROW_SCHEMA) -> None:
     """Atomically write one finished point (row + trajectory) as a part file."""
     d = parts_dir(out)
     m, x, y, direction = key(row)
     name = f"{m}_{direction}_{x:+.4f}_{y:.4f}.parquet"
-    rows = pa.Table.from_pylist([row], schema=ROW_SCHEMA)
+    rows = pa.Table.from_pylist([row], schema=schema)
     trajs = pa.Table.from_pylist([traj], schema=TRAJ_SCHEMA)
     _atomic_write(pa.concat_tables([_widen(rows, trajs)]), d / name)
 
@@ -94,7 +95,7 @@ def _widen(rows: pa.Table, trajs: pa.Table) -> pa.Table:
     return rows.append_column("nv", trajs.column("nv")).append_column("w", trajs.column("w"))
 
 
-def _read_parts(out: Path) -> tuple[list[dict], list[dict]]:
+def _read_parts(out: Path, schema: pa.Schema) -> tuple[list[dict], list[dict]]:
     rows, trajs = [], []
     d = parts_dir(out)
     if not d.exists():
@@ -103,21 +104,23 @@ def _read_parts(out: Path) -> tuple[list[dict], list[dict]]:
         t = pq.read_table(f)
         for r in t.to_pylist():
             trajs.append({k: r.get(k) for k in TRAJ_SCHEMA.names})
-            rows.append({k: r.get(k) for k in ROW_SCHEMA.names})  # old parts: checked below
+            rows.append({k: r.get(k) for k in schema.names})  # old parts: checked below
     return rows, trajs
 
 
-def read_all(out: Path, model: str, expected_hash: str) -> tuple[list[dict], list[dict]]:
+def read_all(
+    out: Path, model: str, expected_hash: str, schema: pa.Schema = ROW_SCHEMA
+) -> tuple[list[dict], list[dict]]:
     """Rows and trajectories already written for ``out`` (merged file and part files)."""
     out = Path(out)
     rows: list[dict] = []
     trajs: list[dict] = []
     if out.exists():
-        rows = load_dataset(out, model, expected_hash).to_pylist()
+        rows = load_dataset(out, model, expected_hash, schema).to_pylist()
         tp = traj_path(out)
         if tp.exists():
             trajs = pq.read_table(tp).to_pylist()
-    prow, ptraj = _read_parts(out)
+    prow, ptraj = _read_parts(out, schema)
     for r in prow:
         _check_row(r, model, expected_hash, parts_dir(out))
     merged = {key(r): r for r in rows + prow}
@@ -125,12 +128,14 @@ def read_all(out: Path, model: str, expected_hash: str) -> tuple[list[dict], lis
     return list(merged.values()), list(mtraj.values())
 
 
-def merge_parts(out: Path, model: str, expected_hash: str) -> pa.Table:
+def merge_parts(
+    out: Path, model: str, expected_hash: str, schema: pa.Schema = ROW_SCHEMA
+) -> pa.Table:
     """Fold the part files into ``out`` and its trajectory file; remove the parts."""
     out = Path(out)
-    rows, trajs = read_all(out, model, expected_hash)
+    rows, trajs = read_all(out, model, expected_hash, schema)
     rows.sort(key=lambda r: (r["direction"], r["x"]))
-    table = pa.Table.from_pylist(rows, schema=ROW_SCHEMA)
+    table = pa.Table.from_pylist(rows, schema=schema)
     _atomic_write(pa.Table.from_pylist(trajs, schema=TRAJ_SCHEMA), traj_path(out))
     _atomic_write(table, out)
     d = parts_dir(out)
@@ -152,26 +157,29 @@ def _check_row(r: dict, model: str, expected_hash: str, where: Path) -> None:
         )
 
 
-def load_dataset(path: Path, model: str, expected_hash: str) -> pa.Table:
-    """Read a BoB dataset, refusing a wrong schema or a different model/model hash."""
+def load_dataset(
+    path: Path, model: str, expected_hash: str, schema: pa.Schema = ROW_SCHEMA
+) -> pa.Table:
+    """Read a label dataset (``schema``: a BoB's by default), refusing a wrong schema or a
+    different model/model hash."""
     path = Path(path)
     try:
         table = pq.read_table(path)
     except (pa.ArrowInvalid, OSError) as exc:
         raise ValueError(f"{path}: not a readable Parquet dataset ({exc})") from None
-    missing = [f.name for f in ROW_SCHEMA if f.name not in table.schema.names]
+    missing = [f.name for f in schema if f.name not in table.schema.names]
     if missing:
         raise ValueError(
-            f"{path}: not a BoB dataset of this bobgym version (missing columns {missing}); "
+            f"{path}: not a label dataset of this bobgym version (missing columns {missing}); "
             "recompute it"
         )
-    for f in ROW_SCHEMA:
+    for f in schema:
         if table.schema.field(f.name).type != f.type:
             got = table.schema.field(f.name).type
             raise ValueError(f"{path}: column {f.name!r} has type {got}, expected {f.type}")
     for r in table.select(["model", "model_hash"]).to_pylist():
         _check_row(r, model, expected_hash, path)
-    return table.select(ROW_SCHEMA.names)
+    return table.select(schema.names)
 
 
 def package_version() -> str:

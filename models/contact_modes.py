@@ -29,17 +29,24 @@ TOE_FLAT = 0.01  # rad, paper: "tolerance of theta_2 = +-0.01 radians" (modes 1,
 FEASIBLE_MODES = (1, 2, 4, 5, 7)
 
 
-def contact_mode(theta_foot: float, theta_toe: float) -> int:
-    """Contact mode (1, 2, 4, 5, 7; 3 or 8 if excluded) of the foot and toe angles."""
-    toe_up = theta_toe > TOE_FLAT
-    toe_down = theta_toe < -TOE_FLAT
-    if theta_foot < FOOT_FLAT[0]:  # heel lifted: pivot on the ball
+def contact_mode(
+    theta_foot: float,
+    theta_toe: float,
+    foot_flat: tuple[float, float] = FOOT_FLAT,
+    toe_flat: float = TOE_FLAT,
+) -> int:
+    """Contact mode (1, 2, 4, 5, 7; 3 or 8 if excluded) of the foot and toe angles; the bands
+    counted as flat default to the paper's (a contact profile gives its own,
+    :mod:`bobgym.models.stance`)."""
+    toe_up = theta_toe > toe_flat
+    toe_down = theta_toe < -toe_flat
+    if theta_foot < foot_flat[0]:  # heel lifted: pivot on the ball
         if toe_down:
             return 3
         return 7 if toe_up else 2
-    if theta_foot > FOOT_FLAT[1]:  # front lifted: rocking on the heel
+    if theta_foot > foot_flat[1]:  # front lifted: rocking on the heel
         # the toe may not bend below the foot (q5 >= 0); that is the excluded mode 8
-        return 8 if theta_toe < theta_foot - TOE_FLAT else 4
+        return 8 if theta_toe < theta_foot - toe_flat else 4
     if toe_down:
         return 8
     return 5 if toe_up else 1

@@ -88,3 +88,29 @@ def pitch_coefficients(model: mujoco.MjModel, body: int | str) -> np.ndarray:
                 c[model.jnt_qposadr[j]] = model.jnt_axis[j][1]
         b = int(model.body_parentid[b])
     return c
+
+
+def lean_com_x(model: mujoco.MjModel, joint: str, value: float) -> float:
+    """COM x of the canonical lean: ``joint`` at ``value``, every other joint 0, the foot flat
+    at home (:func:`stand`), the state ``bobgym evaluate`` starts its trials from."""
+    data = mujoco.MjData(model)
+    stand(model, data, {joint: value})
+    return float(data.subtree_com[1][0])
+
+
+def lean_for_com(
+    model: mujoco.MjModel, joint: str, x: float, bracket: tuple[float, float], tol: float = 1e-5
+) -> float | None:
+    """The ``joint`` angle whose canonical lean puts the COM at ``x``, by bisection in
+    ``bracket`` (None: the lean does not reach ``x`` there)."""
+    lo, hi = bracket
+    f_lo = lean_com_x(model, joint, lo) - x
+    if f_lo * (lean_com_x(model, joint, hi) - x) > 0:
+        return None
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        f_mid = lean_com_x(model, joint, mid) - x
+        if abs(f_mid) < tol:
+            return mid
+        lo, hi, f_lo = (mid, hi, f_mid) if f_mid * f_lo > 0 else (lo, mid, f_lo)
+    return 0.5 * (lo + hi)

@@ -36,6 +36,7 @@ class Variant:
     torque_model: str = DEFAULT_TORQUE_MODEL
     initial_momentum: str = DEFAULT_INITIAL_MOMENTUM
     initial_foot: str | None = None  # None: the problem's default (flat for an impulse)
+    profile: str = "paper"  # the reproduction's contact profile (the variants all use it)
 
     def __post_init__(self) -> None:
         _, foot = initial_state(self.initial_momentum, self.initial_foot)

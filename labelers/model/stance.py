@@ -21,7 +21,10 @@ floating-base Lagrangian of :mod:`bobgym.labelers.model.dynamics`, whose kinemat
   ``M = sum_i [c_i x m_i (a_i - g)]_y + I_i alpha_i`` puts the COP at ``px = -M / F_z`` (Eq. 1-4);
 * joint torque: Euler's equation of the joint's MuJoCo subtree about the joint anchor, minus the
   moment of the ground reaction where it acts on that subtree, plus armature and damping terms.
-  The reaction acts on the toe instead of the foot by the ``toe_share`` fraction.
+  The reaction acts on the toe instead of the foot by the ``toe_share`` fraction;
+* an external push: a horizontal force ``push`` (N, +x forward) on the COM of the body
+  ``push_body`` (MuJoCo's ``xfrc_applied``) enters the ground reaction, its moment and the torque
+  of every joint whose subtree holds that body.
 
 ``tests/labelers/test_stance.py`` holds these equal to MuJoCo's ``mj_inverse`` and ``mj_jac``.
 """
@@ -50,12 +53,15 @@ class StanceModel:
 
     The root must be MuJoCo's planar triple (slide x, slide z, hinge y) and every other joint a
     hinge about the body's +-y axis; the foot is the body ``foot`` with ``heel`` and ``ball``
-    sites on its sole. Symbols: ``r``, ``rd``, ``rdd`` and ``toe_share``.
+    sites on its sole. Symbols: ``r``, ``rd``, ``rdd``, ``toe_share`` and ``push`` (the force on
+    ``push_body``).
     """
 
-    def __init__(self, model: mujoco.MjModel, rocking: bool) -> None:
+    def __init__(self, model: mujoco.MjModel, rocking: bool, push_body: str = "trunk") -> None:
         m = model
-        self.model, self.rocking = m, rocking
+        if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, push_body) < 0:
+            raise ValueError(f"push body {push_body!r} is not a body of the model")
+        self.model, self.rocking, self.push_body = m, rocking, push_body
         root_axes = [m.joint(n).axis.tolist() for n in ROOT]
         if root_axes != [[1, 0, 0], [0, 0, 1], [0, 1, 0]]:
             raise ValueError("stance model needs a planar root: slide x, slide z, hinge y")
@@ -76,6 +82,7 @@ class StanceModel:
         self.rd = ca.SX.sym("rd", self.nr)
         self.rdd = ca.SX.sym("rdd", self.nr)
         self.toe_share = ca.SX.sym("toe_share")
+        self.push = ca.SX.sym("push")
         self._stance_map()
         self._newton_euler()
 
@@ -141,8 +148,13 @@ class StanceModel:
         self.momentum = ca.gradient(kinetic, rd)
         #: COM of every body (world x, y, z) in stance coordinates
         self.body_com = com
-        fx = sum(mass[b] * acc_g[b][0] for b in com)
+        pushed = m.body(self.push_body).id
+        fx = sum(mass[b] * acc_g[b][0] for b in com) - self.push
         fz = sum(mass[b] * acc_g[b][1] for b in com)
+
+        def push_moment(point: ca.SX) -> ca.SX:
+            """Moment of the push about ``point``."""
+            return _cross_y(com[pushed] - point, self.push, 0)
 
         def moment(bodies: list[int], point: ca.SX) -> ca.SX:
             """Rate of angular momentum minus gravity moment of ``bodies`` about ``point``."""
@@ -152,7 +164,7 @@ class StanceModel:
 
         origin = ca.SX.zeros(3)
         self.fx, self.fz = fx, fz
-        self.px = -moment(list(com), origin) / fz
+        self.px = -(moment(list(com), origin) - push_moment(origin)) / fz
         cop = ca.vertcat(self.px, 0, 0)
         foot, toe = m.body("foot").id, m.body("toe").id if self._has("toe") else -1
         tau = []
@@ -168,6 +180,8 @@ class StanceModel:
             elif toe in subtree:
                 share = self.toe_share
             t -= share * _cross_y(cop - anchor, fx, fz)
+            if pushed in subtree:
+                t -= push_moment(anchor)
             t = float(np.sign(m.jnt_axis[j][1])) * t
             t += m.dof_armature[d] * self.qdd[d] + m.dof_damping[d] * self.qd[d]
             tau.append(t)

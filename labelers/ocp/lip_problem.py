@@ -54,15 +54,25 @@ class LipProblem(BobProblem):
         self._force = ca.Function("F", [x, xd, xdd], [force])
         self._comx = ca.Function("cx", [x], [com_x])
 
-    def _cop(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
-        fx = self._force(q[0], qd[0], qdd[0])
+    def _cop(
+        self, q: ca.SX, qd: ca.SX, qdd: ca.SX, push: ca.SX | float = 0.0
+    ) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """Ground force ``(fx, fy)`` and COP; a ``push`` (N) on the mass takes part of the
+        inverse-dynamics force off the ankle."""
+        fx = self._force(q[0], qd[0], qdd[0]) - push
         tau = fx / self.gear
         fy = self.mass * self.g
         return fx, fy, self._comx(q[0]) - tau / fy
 
-    def path(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Constraints:
+    def path(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, shape: ca.SX | float = 0.0) -> Constraints:
+        return self.stance_constraints(q, qd, qdd, 0.0)
+
+    def stance_constraints(
+        self, q: ca.SX, qd: ca.SX, qdd: ca.SX, push: ca.SX | float
+    ) -> Constraints:
+        """The path constraints with a horizontal force ``push`` (N) on the mass."""
         c = Constraints()
-        fx, fy, p = self._cop(q, qd, qdd)
+        fx, fy, p = self._cop(q, qd, qdd, push)
         lo, hi = flat_limits(self.foot)
         c.add("cop", p, lo, hi, tol=1e-4)
         scale = self.mass * self.g
@@ -80,11 +90,19 @@ class LipProblem(BobProblem):
         c.add("initial com x", self._comx(q[0]) - par[0], 0.0, 0.0, tol=1e-6)
         return c
 
-    def final(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Constraints:
+    def final(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, par: ca.SX) -> Constraints:
         c = Constraints()
-        c.add("final velocity", qd[0], 0.0, 0.0, tol=1e-5)
-        c.add("final acceleration", qdd[0], 0.0, 0.0, tol=1e-4)
+        for name, expr, lb, ub, tol in self.rest(q, qd, qdd):
+            c.add(name, expr, lb, ub, tol)
         return c
+
+    def rest(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> list[tuple]:
+        """Rest at the end: ``(name, expr, lb, ub, tol)`` rows (the COM anywhere over the foot,
+        which the COP limits then impose)."""
+        return [
+            ("final velocity", qd[0], 0.0, 0.0, 1e-5),
+            ("final acceleration", qdd[0], 0.0, 0.0, 1e-4),
+        ]
 
     def com_state(self, q: ca.SX, qd: ca.SX) -> ca.SX:
         return ca.vertcat(self._comx(q[0]), self.y0, qd[0], 0.0)

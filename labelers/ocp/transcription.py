@@ -12,6 +12,11 @@ so the dynamics hold everywhere on the spline; the path constraints (torque, COP
 contact) are imposed at the knots and re-checked on a finer grid by :meth:`Transcription.recheck`.
 
 The problem itself (the model's path, initial and final constraints) is a :class:`BobProblem`.
+A known external pulse (a force on from t = 0 for ``pulse`` s) reaches the problem's path
+constraints as a per-point ``shape``: 1 while it is on, 0 after, and in between a linear ramp of
+:data:`PULSE_RAMP` s centred on its end (the same impulse), between two knots placed there. The
+spline's accelerations are continuous, so a step in the force could only be followed with a
+torque that jumps; over the ramp the accelerations change with the force.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ from bobgym.models.posture import home_com
 DIRECTIONS = {"max": 1.0, "min": -1.0}
 JOINT_RANGE_TOL = 1e-4  # rad, re-check tolerance on the joint ranges between knots
 JOINT_RANGE_MARGIN = 5e-4  # rad, the NLP keeps the knots this far inside the joint ranges
+PULSE_RAMP = 2e-3  # s, the pulse's ramp down at its end: one physics step of the envs
 
 Pair = tuple[np.ndarray, np.ndarray]  # lower and upper bounds, or IPOPT's (lam_x, lam_g)
 
@@ -80,18 +86,29 @@ class BobProblem(ABC):
     model: mujoco.MjModel
     nv: int
     horizon: float = 3.0
+    #: size of the problem's parameters ``par`` (a BoB point's: ``[x, y, lean_sign]``)
+    n_par: int = 3
 
     @abstractmethod
-    def path(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Constraints:
-        """Constraints at every time: torque limits, COP limits, friction, contact, coupling."""
+    def path(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, shape: ca.SX | float = 0.0) -> Constraints:
+        """Constraints at every time: torque limits, COP limits, friction, contact, coupling;
+        ``shape`` is the known pulse's on/off value there (a BoB problem has no pulse)."""
 
     @abstractmethod
     def initial(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, par: ca.SX) -> Constraints:
         """Initial constraints; ``par = [x, y, lean_sign]`` (sampled COM position, lean rule)."""
 
     @abstractmethod
-    def final(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Constraints:
-        """Final rest constraints."""
+    def final(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, par: ca.SX) -> Constraints:
+        """Final rest constraints (``par`` as in :meth:`initial`)."""
+
+    def value(self, q: ca.SX, qd: ca.SX) -> ca.SX:
+        """What the NLP extremises, at t = 0: the initial COM x-velocity (a BoB point)."""
+        return self.com_state(q, qd)[2]
+
+    def constant_coordinates(self) -> list[int]:
+        """Coordinates held constant over the horizon (their rates are bounded to 0): none."""
+        return []
 
     @abstractmethod
     def com_state(self, q: ca.SX, qd: ca.SX) -> ca.SX:
@@ -164,13 +181,19 @@ class Transcription:
         expand: bool = False,
         ipopt: dict | None = None,
         block_derivatives: bool = False,
+        pulse: float | None = None,
     ) -> None:
         if n_intervals < 2 or mesh_power < 1.0 or interior_points < 0:
             raise ValueError("need n_intervals >= 2, mesh_power >= 1 and interior_points >= 0")
+        if pulse is not None and not PULSE_RAMP < pulse < problem.horizon / 2:
+            raise ValueError(
+                f"a pulse must last {PULSE_RAMP} to {problem.horizon / 2} s, got {pulse}"
+            )
         self.problem = problem
         self.n = n_intervals
         self.mesh_power = mesh_power
-        self.t = knot_times(problem.horizon, n_intervals, mesh_power)
+        self.pulse = pulse
+        self.t = knot_times(problem.horizon, n_intervals, mesh_power, pulse)
         self.h = np.diff(self.t)
         self.substeps = recheck_substeps
         self.interior_points = interior_points
@@ -182,7 +205,10 @@ class Transcription:
         w = ca.MX.sym("w", 3 * nv * (self.n + 1))
         knots = ca.reshape(w, 3 * nv, self.n + 1)  # one column (q, qd, qdd) per knot
         states = knots[:nv, :], knots[nv : 2 * nv, :], knots[2 * nv :, :]
-        par = ca.MX.sym("par", 4)  # x, y, lean sign, direction (+1 max, -1 min)
+        # the problem's parameters (a BoB point: x, y, lean sign), then the direction (+1 max,
+        # -1 min, 0: feasibility only)
+        self.n_par = problem.n_par
+        par = ca.MX.sym("par", self.n_par + 1)
         g = self._constraints(knots, states, par)
         objective = self._objective(w, states, par, regularization)
         nlp = {"x": w, "p": par, "f": objective, "g": ca.vertcat(*g)}
@@ -199,25 +225,31 @@ class Transcription:
         ``(q, qd, qdd)``, with their bounds, tolerances and names, and the NLP's bounds on ``w``."""
         problem, nv = self.problem, self.problem.nv
         q, qd, qdd = ca.SX.sym("q", nv), ca.SX.sym("qd", nv), ca.SX.sym("qdd", nv)
-        pc = problem.path(q, qd, qdd)
+        shape = ca.SX.sym("shape")
+        pc = problem.path(q, qd, qdd, shape)
         # common-subexpression elimination shrinks the model expressions (and their Hessians) ~7x
-        self._path = ca.Function("path", [q, qd, qdd], [ca.cse(pc.stacked())])
+        self._path = ca.Function("path", [q, qd, qdd, shape], [ca.cse(pc.stacked())])
         self.path_lb, self.path_ub = np.array(pc.lb), np.array(pc.ub)
         self.path_tol = np.array(pc.tol)
         self._path_nlp_bounds = pc.nlp_bounds()
         self.path_names = pc.names
         self._com = ca.Function("com", [q, qd], [ca.cse(problem.com_state(q, qd))])
-        pin = ca.SX.sym("pin", 3)
+        self._value = ca.Function("value", [q, qd], [problem.value(q, qd)])
+        pin = ca.SX.sym("pin", problem.n_par)
         ic = problem.initial(q, qd, qdd, pin)
-        fc = problem.final(q, qd, qdd)
+        fc = problem.final(q, qd, qdd, pin)
         self._ic = ca.Function("ic", [q, qd, qdd, pin], [ca.cse(ic.stacked())])
-        self._fc = ca.Function("fc", [q, qd, qdd], [ca.cse(fc.stacked())])
+        self._fc = ca.Function("fc", [q, qd, qdd, pin], [ca.cse(fc.stacked())])
         self.ic_lb, self.ic_ub, self.ic_tol = np.array(ic.lb), np.array(ic.ub), np.array(ic.tol)
         self.fc_lb, self.fc_ub, self.fc_tol = np.array(fc.lb), np.array(fc.ub), np.array(fc.tol)
         lbq, ubq = problem.q_bounds()
         self.limited = np.flatnonzero(np.isfinite(lbq) | np.isfinite(ubq))  # joints with ranges
         self._q_nlp_bounds = (lbq + JOINT_RANGE_MARGIN, ubq - JOINT_RANGE_MARGIN)
         self.lbw, self.ubw = self._bounds(*self._q_nlp_bounds)
+        # the pulse's shape at the knots and at each interior point of every interval
+        self.shape_knots = pulse_shape(self.t, self.pulse)
+        fracs = [j / (self.interior_points + 1) for j in range(1, self.interior_points + 1)]
+        self.shape_interior = [pulse_shape(self.t[:-1] + f * self.h, self.pulse) for f in fracs]
 
     def _constraints(
         self, knots: ca.MX, states: tuple[ca.MX, ca.MX, ca.MX], par: ca.MX
@@ -238,21 +270,25 @@ class Transcription:
         lbg = [np.zeros(2 * nv * n)]
         ubg = [np.zeros(2 * nv * n)]
         path_lb, path_ub = self._path_nlp_bounds
-        g.append(ca.vec(self._path.map(n1)(qs, qds, qdds)))
+        g.append(ca.vec(self._path.map(n1)(qs, qds, qdds, ca.DM(self.shape_knots).T)))
         lbg.append(np.tile(path_lb, n1))
         ubg.append(np.tile(path_ub, n1))
         lbq, ubq = self._q_nlp_bounds
+        self._first_range_rows = []  # g rows of the joint ranges inside the first interval
         for j in range(1, self.interior_points + 1):
             zi = self._interior(knots, j / (self.interior_points + 1))
             qi, vi, ai = zi[:nv, :], zi[nv : 2 * nv, :], zi[2 * nv :, :]
-            g.append(ca.vec(self._path.map(n)(qi, vi, ai)))
+            g.append(ca.vec(self._path.map(n)(qi, vi, ai, ca.DM(self.shape_interior[j - 1]).T)))
             lbg.append(np.tile(path_lb, n))
             ubg.append(np.tile(path_ub, n))
+            offset = sum(int(np.size(b)) for b in lbg)
+            self._first_range_rows += list(range(offset, offset + len(self.limited)))
             g.append(ca.vec(qi[self.limited, :]))
             lbg.append(np.tile(lbq[self.limited], n))
             ubg.append(np.tile(ubq[self.limited], n))
-        g.append(self._ic(qs[:, 0], qds[:, 0], qdds[:, 0], par[:3]))
-        g.append(self._fc(qs[:, -1], qds[:, -1], qdds[:, -1]))
+        pin = par[: self.n_par]
+        g.append(self._ic(qs[:, 0], qds[:, 0], qdds[:, 0], pin))
+        g.append(self._fc(qs[:, -1], qds[:, -1], qdds[:, -1], pin))
         lbg += [self.ic_lb, self.fc_lb]
         ubg += [self.ic_ub, self.fc_ub]
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
@@ -261,13 +297,14 @@ class Transcription:
     def _objective(
         self, w: ca.MX, states: tuple[ca.MX, ca.MX, ca.MX], par: ca.MX, regularization: float
     ) -> ca.MX:
-        """Minus the initial COM x-velocity in ``par``'s direction, plus the acceleration
-        regularisation; keeps that velocity as the function ``_v0`` of ``w``."""
+        """Minus the problem's value (a BoB point: the initial COM x-velocity) in ``par``'s
+        direction, plus the acceleration regularisation; keeps that value as the function
+        ``_v0`` of ``w``."""
         qs, qds, qdds = states
-        v0 = self._com(qs[:, 0], qds[:, 0])[2]
+        v0 = self._value(qs[:, 0], qds[:, 0])
         reg = regularization * ca.sum2(ca.sum1(qdds[:, :-1] ** 2) * ca.DM(self.h).T)
         self._v0 = ca.Function("v0", [w], [v0])
-        return -par[3] * v0 + reg
+        return -par[self.n_par] * v0 + reg
 
     def _jacobian(self, w: ca.MX, par: ca.MX, g: list[ca.MX]) -> ca.Function:
         """Constraints and their Jacobian, assembled from per-point blocks.
@@ -279,21 +316,21 @@ class Transcription:
         """
         nv, n, n1, ip = self.problem.nv, self.n, self.n + 1, self.interior_points
         nz, nc = 3 * nv, self.path_lb.shape[0]
-        z = ca.SX.sym("z", nz)
+        z, sh = ca.SX.sym("z", nz), ca.SX.sym("shape")
         q, qd, qdd = z[:nv], z[nv : 2 * nv], z[2 * nv :]
         block = compiled(
-            ca.Function("bob_jac_block", [z], [ca.jacobian(self._path(q, qd, qdd), z)])
+            ca.Function("bob_jac_block", [z, sh], [ca.jacobian(self._path(q, qd, qdd, sh), z)])
         )
-        pin = ca.SX.sym("pin", 4)
-        jic = ca.Function("jic", [z, pin], [ca.jacobian(self._ic(q, qd, qdd, pin[:3]), z)])
-        jfc = ca.Function("jfc", [z], [ca.jacobian(self._fc(q, qd, qdd), z)])
+        pin = ca.SX.sym("pin", self.n_par)
+        jic = ca.Function("jic", [z, pin], [ca.jacobian(self._ic(q, qd, qdd, pin), z)])
+        jfc = ca.Function("jfc", [z, pin], [ca.jacobian(self._fc(q, qd, qdd, pin), z)])
 
         def constant(expr: ca.MX) -> ca.DM:
             return ca.Function("jl", [w], [ca.jacobian(expr, w)])(np.zeros(w.shape[0]))
 
         zs = ca.reshape(w, nz, n1)
         rows = [constant(g[0]), constant(g[1])]
-        rows.append(ca.diagcat(*ca.horzsplit(block.map(n1)(zs), nz)))
+        rows.append(ca.diagcat(*ca.horzsplit(block.map(n1)(zs, ca.DM(self.shape_knots).T), nz)))
         h = ca.DM(self.h).T
         hk, jb = ca.SX.sym("h"), ca.SX.sym("J", nc, nz)
         for j in range(1, ip + 1):
@@ -301,12 +338,15 @@ class Transcription:
             project = ca.Function(
                 f"proj{j}", [jb, hk], [ca.mtimes(jb, _interior_map(nv, hk, frac))]
             )
-            halves = ca.horzsplit(project.map(n)(block.map(n)(self._interior(zs, frac)), h), nz)
+            shapes = ca.DM(self.shape_interior[j - 1]).T
+            blocks = block.map(n)(self._interior(zs, frac), shapes)
+            halves = ca.horzsplit(project.map(n)(blocks, h), nz)
             left = ca.horzcat(ca.diagcat(*halves[0::2]), ca.MX(nc * n, nz))
             right = ca.horzcat(ca.MX(nc * n, nz), ca.diagcat(*halves[1::2]))
             rows += [left + right, constant(g[2 + 2 * j])]
-        rows.append(ca.horzcat(jic(zs[:, 0], par), ca.MX(g[-2].shape[0], nz * n)))
-        rows.append(ca.horzcat(ca.MX(g[-1].shape[0], nz * n), jfc(zs[:, -1])))
+        pin_mx = par[: self.n_par]
+        rows.append(ca.horzcat(jic(zs[:, 0], pin_mx), ca.MX(g[-2].shape[0], nz * n)))
+        rows.append(ca.horzcat(ca.MX(g[-1].shape[0], nz * n), jfc(zs[:, -1], pin_mx)))
         return ca.Function(
             "jac_g", [w, par], [ca.vertcat(*g), ca.vertcat(*rows)], ["x", "p"], ["g", "jac_g_x"]
         )
@@ -323,21 +363,24 @@ class Transcription:
         nv, n, n1, ip = self.problem.nv, self.n, self.n + 1, self.interior_points
         nz, nc = 3 * nv, self.path_lb.shape[0]
         z, lam, c, sig = ca.SX.sym("z", nz), ca.SX.sym("lam", nc), ca.SX.sym("c"), ca.SX.sym("s")
-        lag = ca.dot(lam, self._path(z[:nv], z[nv : 2 * nv], z[2 * nv :]))
+        sh = ca.SX.sym("shape")
+        lag = ca.dot(lam, self._path(z[:nv], z[nv : 2 * nv], z[2 * nv :], sh))
         qdd2 = ca.diag(ca.vertcat(ca.DM.zeros(2 * nv), 2 * ca.DM.ones(nv)))
         block = ca.Function(
-            "bob_hess_block", [z, lam, c, sig], [ca.hessian(lag, z)[0] + sig * c * qdd2]
+            "bob_hess_block", [z, lam, c, sig, sh], [ca.hessian(lag, z)[0] + sig * c * qdd2]
         )
         block = compiled(block)
-        par = ca.SX.sym("par", 4)
+        npar = self.n_par
+        par = ca.SX.sym("par", npar + 1)
         lic, lfc = ca.SX.sym("lic", self.ic_lb.shape[0]), ca.SX.sym("lfc", self.fc_lb.shape[0])
         q, qd, qdd = z[:nv], z[nv : 2 * nv], z[2 * nv :]
-        l0 = -sig * par[3] * self._com(q, qd)[2] + ca.dot(lic, self._ic(q, qd, qdd, par[:3]))
+        l0 = -sig * par[npar] * self._value(q, qd) + ca.dot(lic, self._ic(q, qd, qdd, par[:npar]))
         first = ca.Function("h0", [z, par, sig, lic], [ca.hessian(l0, z)[0]])
-        last = ca.Function("hN", [z, lfc], [ca.hessian(ca.dot(lfc, self._fc(q, qd, qdd)), z)[0]])
+        lN = ca.dot(lfc, self._fc(q, qd, qdd, par[:npar]))
+        last = ca.Function("hN", [z, lfc, par], [ca.hessian(lN, z)[0]])
 
         w = ca.MX.sym("w", nz * n1)
-        par_mx, lam_f = ca.MX.sym("p", 4), ca.MX.sym("lam_f")
+        par_mx, lam_f = ca.MX.sym("p", npar + 1), ca.MX.sym("lam_f")
         lam_g = ca.MX.sym("lam_g", self.lbg.shape[0])
         zs = ca.reshape(w, nz, n1)
         off = 2 * nv * n  # knot equations: linear
@@ -352,13 +395,17 @@ class Transcription:
             frac = j / (ip + 1)
             p = _interior_map(nv, hk, frac)
             cong = ca.Function(f"cong{j}", [hb, hk], [ca.mtimes([p.T, hb, p])])
-            inter += cong.map(n)(block.map(n)(self._interior(zs, frac), lam_j, zero, zero), h)
+            shapes = ca.DM(self.shape_interior[j - 1]).T
+            blocks = block.map(n)(self._interior(zs, frac), lam_j, zero, zero, shapes)
+            inter += cong.map(n)(blocks, h)
         nic = self.ic_lb.shape[0]
         lam_ic, lam_fc = lam_g[off : off + nic], lam_g[off + nic :]
         weights = ca.DM(np.append(regularization * self.h, 0.0)).T
-        knots = ca.horzsplit(block.map(n1)(zs, lam_knots, weights, ca.repmat(lam_f, 1, n1)), nz)
+        shapes = ca.DM(self.shape_knots).T
+        knots = block.map(n1)(zs, lam_knots, weights, ca.repmat(lam_f, 1, n1), shapes)
+        knots = ca.horzsplit(knots, nz)
         knots[0] += first(zs[:, 0], par_mx, lam_f, lam_ic)
-        knots[-1] += last(zs[:, -1], lam_fc)
+        knots[-1] += last(zs[:, -1], lam_fc, par_mx)
         hess = ca.diagcat(*knots)
         if ip:  # interval blocks overlap their neighbours: place even and odd ones apart
             blocks = ca.horzsplit(inter, 2 * nz)
@@ -395,7 +442,7 @@ class Transcription:
         final constraints on the re-integrated spline. Returns, per constraint name, the largest
         violation divided by its tolerance (<= 1 passes).
         """
-        _, q, qd, qdd = self.spline(w, self.substeps)
+        t, q, qd, qdd = self.spline(w, self.substeps)
         out: dict[str, float] = {}
 
         def record(names: list[str], vals: np.ndarray, lo: Any, hi: Any, tol: Any) -> None:
@@ -404,7 +451,7 @@ class Transcription:
             for name, r in zip(names, ratio):
                 out[name] = max(out.get(name, -np.inf), float(r))
 
-        vals = np.array(self._path.map(q.shape[0])(q.T, qd.T, qdd.T))  # (ncon, ntimes)
+        vals = self._path_values(t, q, qd, qdd)  # (ncon, ntimes)
         record(
             self.path_names,
             vals,
@@ -416,8 +463,9 @@ class Transcription:
             lbq, ubq = self.problem.q_bounds()
             beyond = np.maximum(lbq - q, q - ubq)[:, self.limited]
             record(["joint range"], np.max(beyond, axis=1)[None, :], -np.inf, 0.0, JOINT_RANGE_TOL)
-        ic = np.array(self._ic(q[0], qd[0], qdd[0], par[:3]))
-        fc = np.array(self._fc(q[-1], qd[-1], qdd[-1]))
+        pin = par[: self.n_par]
+        ic = np.array(self._ic(q[0], qd[0], qdd[0], pin))
+        fc = np.array(self._fc(q[-1], qd[-1], qdd[-1], pin))
         record(
             ["initial"] * ic.shape[0],
             ic,
@@ -439,7 +487,7 @@ class Transcription:
         last time (s) at which some row of it lies within ``within`` tolerances of a bound, on
         the re-check grid. What binds an optimum (the evidence for what limits the BoB)."""
         t, q, qd, qdd = self.spline(w, self.substeps)
-        vals = np.array(self._path.map(q.shape[0])(q.T, qd.T, qdd.T))
+        vals = self._path_values(t, q, qd, qdd)
         slack = np.minimum(vals - self.path_lb[:, None], self.path_ub[:, None] - vals)
         near = slack <= within * self.path_tol[:, None]
         rows: dict[str, np.ndarray] = {}
@@ -453,6 +501,17 @@ class Transcription:
             for name, hit in zip(names, near_range.T):
                 rows[f"range {name}"] = hit
         return {k: (float(t[v][0]), float(t[v][-1])) for k, v in rows.items() if v.any()}
+
+    def com(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """The problem's ``[x_C, y_C, xd_C, yd_C]`` of one numeric state."""
+        return np.array(self._com(q, qd)).ravel()
+
+    def _path_values(
+        self, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+    ) -> np.ndarray:
+        """The path constraints at the times ``t`` of spline samples: ``(ncon, ntimes)``."""
+        shape = pulse_shape(t, self.pulse)[None, :]
+        return np.array(self._path.map(q.shape[0])(q.T, qd.T, qdd.T, shape))
 
     def recheck(self, w: np.ndarray, par: np.ndarray) -> tuple[float, str]:
         """Worst re-checked violation ratio (<= 1 passes) and the constraint it belongs to."""
@@ -508,6 +567,45 @@ class Transcription:
         w, lam, ret, dt, iters = self._run(self.solver, par, w0, None, (lbw, ubw))
         return self._result(par, w, lam, ret, dt, iters)
 
+    def solve_state(
+        self,
+        par: np.ndarray,
+        sign: float,
+        knot0: Pair,
+        w0: np.ndarray,
+        multipliers: Pair | None = None,
+        monotone: bool = False,
+        q_bounds: Pair | None = None,
+    ) -> PointResult:
+        """Extremise the problem's value in the direction ``sign`` (+1, -1; 0: feasibility with
+        the regularisation as objective) with knot 0's ``(q, qd, qdd)`` within ``knot0`` bounds
+        and the problem's parameters ``par`` (a recovery from a given state,
+        :mod:`bobgym.labelers.ocp.from_state`); warm starts as in :meth:`solve`; ``q_bounds``
+        replaces the coordinates' bounds at the other knots (a restricted first stage)."""
+        full = np.append(np.asarray(par, dtype=float), sign)
+        if full.shape != (self.n_par + 1,):
+            raise ValueError(f"need {self.n_par} problem parameters, got {len(par)}")
+        lbw, ubw = self._bounds(*q_bounds) if q_bounds is not None else (self.lbw, self.ubw)
+        lbw, ubw = lbw.copy(), ubw.copy()
+        nz = 3 * self.problem.nv
+        # the given state replaces the NLP's own bounds on knot 0 (its joint-range margin too)
+        lo0, hi0 = (np.asarray(b, dtype=float) for b in knot0)
+        lbw[:nz] = np.where(np.isfinite(lo0), lo0, lbw[:nz])
+        ubw[:nz] = np.where(np.isfinite(hi0), hi0, ubw[:nz])
+        w0 = np.clip(np.asarray(w0, dtype=float), lbw, ubw)
+        if multipliers is None:
+            solver = self.solver
+        else:
+            solver = self._warm_solver("restart" if monotone else "neighbour")
+        # a given joint at its range's end (the knee straight) leaves it over the first interval
+        # only as far as the range allows, not by the knots' margin
+        lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        rows = self._first_range_rows
+        lbg[rows] -= JOINT_RANGE_MARGIN
+        ubg[rows] += JOINT_RANGE_MARGIN
+        w, lam, ret, dt, iters = self._run(solver, full, w0, multipliers, (lbw, ubw), (lbg, ubg))
+        return self._result(full, w, lam, ret, dt, iters)
+
     def _warm_solver(self, kind: str) -> ca.Function:
         """IPOPT warm-started with the monotone ('restart') or adaptive ('neighbour') barrier."""
         if kind not in self._solvers:
@@ -516,13 +614,17 @@ class Transcription:
         return self._solvers[kind]
 
     def _bounds(self, lbq: np.ndarray, ubq: np.ndarray) -> Pair:
-        """Decision-vector bounds with the given ``q`` bounds at every knot."""
-        inf = np.full(self.problem.nv, np.inf)
-        n1 = self.n + 1
-        return (
-            np.tile(np.concatenate([lbq, -inf, -inf]), n1),
-            np.tile(np.concatenate([ubq, inf, inf]), n1),
-        )
+        """Decision-vector bounds with the given ``q`` bounds at every knot. The problem's
+        constant coordinates get zero acceleration everywhere and zero velocity at knot 0 (the
+        knot equations carry both on: fixing every rate would leave empty equality rows)."""
+        nv, n1 = self.problem.nv, self.n + 1
+        constant = self.problem.constant_coordinates()
+        rate, acc = np.full(nv, np.inf), np.full(nv, np.inf)
+        acc[constant] = 0.0
+        lo = np.tile(np.concatenate([lbq, -rate, -acc]), n1)
+        hi = np.tile(np.concatenate([ubq, rate, acc]), n1)
+        lo[[nv + c for c in constant]] = hi[[nv + c for c in constant]] = 0.0
+        return lo, hi
 
     def _run(
         self,
@@ -531,10 +633,12 @@ class Transcription:
         w0: np.ndarray,
         multipliers: Pair | None,
         bounds: Pair | None,
+        g_bounds: Pair | None = None,
     ) -> tuple[np.ndarray, Pair, str, float, int]:
         """One IPOPT run: ``(w, (lam_x, lam_g), return status, seconds, iterations)``."""
         lbw, ubw = bounds if bounds is not None else (self.lbw, self.ubw)
-        args = dict(x0=w0, p=par, lbx=lbw, ubx=ubw, lbg=self.lbg, ubg=self.ubg)
+        lbg, ubg = g_bounds if g_bounds is not None else (self.lbg, self.ubg)
+        args = dict(x0=w0, p=par, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
         if multipliers is not None:
             args.update(lam_x0=multipliers[0], lam_g0=multipliers[1])
         t0 = time.perf_counter()
@@ -563,9 +667,26 @@ class Transcription:
         return PointResult(status, value, v, dt, iters, viol, worst, w, lam)
 
 
-def knot_times(horizon: float, n_intervals: int, mesh_power: float = 1.0) -> np.ndarray:
-    """Knot times ``t_k = horizon (k / N) ** mesh_power``."""
-    return horizon * np.linspace(0.0, 1.0, n_intervals + 1) ** mesh_power
+def knot_times(
+    horizon: float, n_intervals: int, mesh_power: float = 1.0, pulse: float | None = None
+) -> np.ndarray:
+    """Knot times ``t_k = horizon (k / N) ** mesh_power``; with a ``pulse`` (its duration), the
+    inner knot nearest its end and the next one moved onto the ends of its ramp."""
+    t = horizon * np.linspace(0.0, 1.0, n_intervals + 1) ** mesh_power
+    if pulse is not None:
+        k = 1 + int(np.argmin(np.abs(t[1:-2] - pulse)))
+        t[k], t[k + 1] = pulse - PULSE_RAMP / 2, pulse + PULSE_RAMP / 2
+    if np.any(np.diff(t) <= 0):
+        raise ValueError(f"a pulse of {pulse} s does not fit a mesh of {n_intervals} intervals")
+    return t
+
+
+def pulse_shape(t: np.ndarray, pulse: float | None) -> np.ndarray:
+    """The pulse's shape at the times ``t``: 1 until the ramp, 0 after it (no pulse: 0)."""
+    t = np.asarray(t, dtype=float)
+    if pulse is None:
+        return np.zeros(t.shape)
+    return np.clip((pulse + PULSE_RAMP / 2 - t) / PULSE_RAMP, 0.0, 1.0)
 
 
 def unpack(w: np.ndarray, nv: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -39,6 +39,8 @@ from bobgym.labelers.ocp.ipopt_options import QUIET
 from bobgym.labelers.ocp.transcription import JOINT_RANGE_MARGIN, BobProblem, Constraints
 from bobgym.models import custom_numeric
 from bobgym.models.posture import pitch
+from bobgym.models.stance import FEASIBLE_MODES
+from bobgym.models.stance import profile as contact_profile
 from bobgym.models.strength import DEFAULT_TORQUE_MODEL, Strength
 
 TOE_SHARE_DELTA = 0.002  # m, smoothness of the COP-on-toe switch
@@ -85,6 +87,7 @@ class WholeBodyProblem(BobProblem):
         initial_momentum: str = DEFAULT_INITIAL_MOMENTUM,
         initial_foot: str | None = None,
         impulse_body: str = "trunk",
+        profile: str = "paper",
     ) -> None:
         if not (0.0 <= cop_margin < 0.05 and 0.0 <= fz_min < 1.0 and 0 <= friction_margin < 1):
             raise ValueError(
@@ -95,6 +98,12 @@ class WholeBodyProblem(BobProblem):
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, impulse_body) < 0:
             raise ValueError(f"impulse_body {impulse_body!r} is not a body of the model")
         self.strength = Strength(model, torque_model)
+        self.segmented = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "toe") >= 0
+        #: the stance rules (``bobgym.models.stance``): ``paper`` reproduces the paper, ``env`` is
+        #: what the MuJoCo env realises; the flat foot keeps mode 1
+        self.profile = contact_profile(profile).with_modes(
+            FEASIBLE_MODES if self.segmented else (1,)
+        )
         self.initial_momentum, self.initial_foot = initial_momentum, initial_foot
         self.impulse_body = impulse_body
         self._postures: dict[tuple[float, float, bool, bool], tuple[np.ndarray, float]] = {}
@@ -103,8 +112,7 @@ class WholeBodyProblem(BobProblem):
         # inside its limits, the normal force above fz_min m g and the friction force
         # friction_margin m g inside the cone
         self.cop_margin, self.fz_min, self.friction_margin = cop_margin, fz_min, friction_margin
-        self.segmented = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "toe") >= 0
-        self.stance = StanceModel(model, rocking=self.segmented)
+        self.stance = StanceModel(model, rocking=self.segmented, push_body=impulse_body)
         self.nv = self.stance.nr
         self.foot = FootParams.from_model(model)
         self.mg = self.stance.rb.total_mass * float(-model.opt.gravity[2])
@@ -144,12 +152,22 @@ class WholeBodyProblem(BobProblem):
         }
         #: (r, rd, rdd) -> ground reaction, COP, toe angle, joint torques, toe tip, COM, trunk pitch
         self.quantities = ca.Function(
-            "wb", [st.r, st.rd, st.rdd], list(outputs.values()), ["r", "rd", "rdd"], list(outputs)
+            "wb",
+            [st.r, st.rd, st.rdd, st.push],
+            list(outputs.values()),
+            ["r", "rd", "rdd", "push"],
+            list(outputs),
         )
 
     # ------------------------------------------------------------------ constraints
-    def path(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Constraints:
-        o = self.quantities(r=q, rd=qd, rdd=qdd)
+    def path(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, shape: ca.SX | float = 0.0) -> Constraints:
+        return self.stance_constraints(q, qd, qdd, 0.0)
+
+    def stance_constraints(
+        self, q: ca.SX, qd: ca.SX, qdd: ca.SX, push: ca.SX | float
+    ) -> Constraints:
+        """The path constraints with a horizontal force ``push`` (N) on ``impulse_body``."""
+        o = self.quantities(r=q, rd=qd, rdd=qdd, push=push)
         c = Constraints()
         foot, mg = self.foot, self.mg
         fx, fy, px = o["fx"], o["fy"], o["px"]
@@ -158,7 +176,7 @@ class WholeBodyProblem(BobProblem):
         c.add("friction+", (fx - foot.mu * fy) / mg, -np.inf, 0.0, tol=5e-3, margin=friction_margin)
         c.add("friction-", (fx + foot.mu * fy) / mg, 0.0, np.inf, tol=5e-3, margin=friction_margin)
         if self.segmented:
-            lo, hi = cop_limit_surfaces(q[self.index("theta1")], o["t2"], foot)
+            lo, hi = cop_limit_surfaces(q[self.index("theta1")], o["t2"], foot, self.profile)
             c.add("toe tip z", o["tip"][2], 0.0, np.inf, tol=5e-4)
         else:
             lo, hi = flat_limits(foot)
@@ -212,17 +230,26 @@ class WholeBodyProblem(BobProblem):
                 c.add(f"initial impulse {name}", (jx[b] * p[i] - jx[i] * p[b]) / mass, 0, 0, 1e-5)
         return c
 
-    def final(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Constraints:
+    def final(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, par: ca.SX) -> Constraints:
         o = self.quantities(r=q, rd=qd, rdd=qdd)
         c = Constraints()
         c.add("final com x", o["com"][0] - self.home_x(), 0.0, 0.0, tol=1e-5)
         c.add("final com y", o["com"][2] - self.y_home, 0.0, 0.0, tol=1e-5)
-        c.add("final velocity", qd, 0.0, 0.0, tol=1e-5)
-        c.add("final acceleration", qdd, 0.0, 0.0, tol=1e-4)
-        if self.segmented:  # foot flat, toe flat: contact mode 1
-            c.add("final foot angle", q[self.index("theta1")], -1e-3, 1e-3, tol=1e-4)
-            c.add("final toe angle", o["t2"], -1e-3, 1e-3, tol=1e-4)
+        for name, expr, lb, ub, tol in self.rest(q, qd, qdd):
+            c.add(name, expr, lb, ub, tol)
         return c
+
+    def rest(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> list[tuple]:
+        """Rest at the end, wherever the COM is: ``(name, expr, lb, ub, tol)`` rows."""
+        o = self.quantities(r=q, rd=qd, rdd=qdd)
+        rows = [
+            ("final velocity", qd, 0.0, 0.0, 1e-5),
+            ("final acceleration", qdd, 0.0, 0.0, 1e-4),
+        ]
+        if self.segmented:  # foot flat, toe flat: contact mode 1
+            rows.append(("final foot angle", q[self.index("theta1")], -1e-3, 1e-3, 1e-4))
+            rows.append(("final toe angle", o["t2"], -1e-3, 1e-3, 1e-4))
+        return rows
 
     def com_state(self, q: ca.SX, qd: ca.SX) -> ca.SX:
         o = self.quantities(r=q, rd=qd, rdd=ca.SX.zeros(self.nv))

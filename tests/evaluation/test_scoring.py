@@ -1,22 +1,27 @@
-"""Evaluation against the BoB: exact scores of a scripted agent on a synthetic BoB, bad input."""
+"""Evaluation against the push-protocol boundary: exact scores of a scripted agent on a
+hand-made boundary (and a synthetic BoB), the command line, bad input."""
 
 import json
 import math
 import zipfile
-from functools import partial
 
 import numpy as np
 import pytest
 
 from bobgym.cli import main
 from bobgym.evaluation.scoring import (
+    BOB_KEYS,
+    SCORE_KEYS,
     Protocol,
     Region,
     closed_range,
     evaluate,
+    load_push,
     load_region,
     solve_lean,
+    trial_rows,
 )
+from bobgym.labelers.push_boundary import PUSH_SCHEMA, PushBoundary, PushPoint
 from bobgym.training.agents import load_agent
 from bobgym.training.train import make_env
 
@@ -60,35 +65,97 @@ class PointEnv:
         pass
 
 
-# both extremes known on [-0.105, 0.105]: v in [-0.5, 1.0]; postures at five x~
+# both extremes known on [-0.105, 0.105]: v in [-0.5, 1.0]
 REGION = Region(
     grid=np.array([-0.2, -0.1, 0.0, 0.1, 0.2]),
     x=np.array([-0.105, 0.105]),
     v_min=np.array([-0.5, -0.5]),
     v_max=np.array([1.0, 1.0]),
 )
+# a hand-made push-protocol boundary of the point mass (1 kg: J N s gives J m/s); the lean is x~
+BOUNDARY = PushBoundary(
+    "point", 0.1, "mass", "lean", "flat",
+    (PushPoint(-0.1, -0.1, 1, 0.8, "ok"), PushPoint(0.0, 0.0, 1, 1.0, "ok"),
+     PushPoint(0.1, 0.1, 1, None, "max_iter"), PushPoint(-0.1, -0.1, -1, 0.34, "ok"),
+     PushPoint(0.0, 0.0, -1, 0.56, "ok"), PushPoint(0.1, 0.1, -1, 0.0, "ok")),
+)  # fmt: skip
 
 
 def scripted(capacity):
     return lambda env: lambda obs: np.array([capacity])
 
 
+def asymmetric(env):
+    """Brakes up to 0.7 m/s forward and 0.45 m/s backward: J_agent = 0.7 / 0.45 N s anywhere."""
+    return lambda obs: np.array([0.7 if obs[1] >= 0 else 0.45])
+
+
+FINE = Protocol(impulse_tol=0.01)
+
+
+def run_point(protocol=FINE, **kwargs):
+    return evaluate("Point", "scripted", BOUNDARY, PointEnv, asymmetric, protocol, **kwargs)
+
+
 def test_scripted_agent_scores_exactly():
-    protocol = Protocol(n_magnitudes=4, impulse_tol=0.01)
-    result = evaluate("Point", "scripted", REGION, PointEnv, scripted(0.7),
-                      ("lean", (-0.5, 0.5)), protocol)  # fmt: skip
+    result = run_point(region=Region(REGION.grid, REGION.x, np.array([-0.3, -0.3]),
+                                     np.array([0.65, 0.65])))  # fmt: skip
     s = result.scores
-    # velocities: forward 0.325, 0.65, 0.975, 1.3; backward -0.1625, -0.325, -0.4875, -0.65
-    # inside: 3 postures x (3 forward + 3 backward) = 18; outside: 3 x 2 + 2 postures x 8 = 22
-    assert (s["n_inside"], s["n_outside"]) == (18, 22)
-    assert s["coverage"] == 15 / 18  # |v| <= 0.7: 2 forward + 3 backward per inside posture
-    assert s["excess"] == 15 / 22  # -0.65 at 3 postures, 6 of 8 at the 2 outer postures
-    assert 0.69 <= s["max_impulse_forward_Ns"] <= 0.7  # the capacity: 0.7 m/s x 1 kg
-    assert s["max_impulse_backward_Ns"] == pytest.approx(0.65)  # every grid push survived
-    assert list(s) == ["env", "agent", "coverage", "excess", "n_inside", "n_outside", "n_unlabeled",
-                       "max_impulse_forward_Ns", "max_impulse_backward_Ns"]  # fmt: skip
-    assert s["n_unlabeled"] == 0
-    assert result.skipped == []
+    assert list(s) == list(SCORE_KEYS)
+    # J <= J* (fractions 0.25 .. 1): forward 0.2 0.4 0.6 | 0.72 0.8 and 0.25 0.5 | 0.75 0.9 1.0,
+    # backward 0.085 .. 0.34 all and 0.14 0.28 0.42 | 0.504 0.56; no trials at J* = 0 or unsolved
+    assert (s["n_trials"], s["n_within"], s["n_beyond"]) == (32, 20, 12)
+    assert s["coverage"] == 13 / 20
+    # J > 1.05 J*: only backward from x~ = -0.1 at 1.1 and 1.25 J* (0.374, 0.425 <= 0.45)
+    assert s["excess"] == 2 / 12 and s["n_excess_trials"] == 2
+    assert [(e["x"], e["direction"], e["J_star_Ns"]) for e in s["excess_trials"]] == [
+        (-0.1, -1, 0.34), (-0.1, -1, 0.34)]  # fmt: skip
+    assert [e["J_Ns"] for e in s["excess_trials"]] == pytest.approx([0.374, 0.425])
+    assert (s["n_points"], s["n_points_unsolved"]) == (6, 1)
+    points = {(p["x"], p["direction"]): p for p in s["points"]}
+    assert set(points) == {(-0.1, 1), (0.0, 1), (-0.1, -1), (0.0, -1), (0.1, -1)}
+    for (x, d), p in points.items():
+        expected = 0.7 if d > 0 else 0.45
+        assert expected - 0.01 <= p["J_agent_Ns"] <= expected, (x, d)
+        assert p["capped"] is False
+        ratio = p["J_agent_Ns"] / p["J_star_Ns"] if p["J_star_Ns"] else None
+        assert p["efficiency"] == ratio
+    assert points[(0.1, -1)]["efficiency"] is None  # J* = 0: searched on 0.56 x fractions
+    assert s["median_efficiency_forward"] == pytest.approx((0.7 / 0.8 + 0.7 / 1.0) / 2, abs=0.015)
+    assert s["median_efficiency_backward"] == pytest.approx((0.45 / 0.34 + 0.45 / 0.56) / 2,
+                                                            abs=0.025)  # fmt: skip
+    assert s["max_impulse_forward_Ns"] == points[(0.0, 1)]["J_agent_Ns"]  # home: lean 0
+    assert s["max_impulse_backward_Ns"] == points[(0.0, -1)]["J_agent_Ns"]
+    # BoB v in [-0.3, 0.65]: inside 0.2 0.4 0.6, 0.25 0.5, 0.085 0.17 0.255, 0.14 0.28 (recovered);
+    # outside 22, recovered backward 0.306 0.34 0.374 0.425 from -0.1 and 0.42 from 0
+    assert (s["n_bob_inside"], s["n_bob_outside"], s["n_bob_unlabeled"]) == (10, 22, 0)
+    assert (s["bob_coverage"], s["bob_excess"]) == (1.0, 5 / 22)
+    assert len(result.outcomes) == 32 and result.runs > 32
+    rows = trial_rows(result.outcomes)
+    assert [r["ratio"] for r in rows[:8]] == pytest.approx(Protocol().fractions)
+    assert rows[0]["bob_inside"] is None
+
+
+def test_capped_search_and_no_bob():
+    """A stronger agent survives the whole grid (1.5 J*) at every point: J_agent is the top."""
+    result = evaluate("Point", "strong", BOUNDARY, PointEnv, scripted(2.0), FINE)
+    s = result.scores
+    assert s["coverage"] == 1.0 and s["excess"] == 1.0 and s["n_excess_trials"] == 12
+    assert all(p["capped"] for p in s["points"])
+    assert [p["J_agent_Ns"] for p in s["points"]] == pytest.approx([1.2, 1.5, 0.51, 0.84, 0.84])
+    assert s["median_efficiency_forward"] == pytest.approx(1.5)
+    assert all(s[k] is None for k in BOB_KEYS)
+    assert result.runs == 32 + 8  # the searches reuse the trials; J* = 0 scans its own grid
+
+
+def test_protocol_duration_must_be_the_boundary_s():
+    assert run_point(Protocol(duration=0.1)).scores["n_trials"] == 32
+    with pytest.raises(ValueError, match="duration 0.2 s is not the boundary's 0.1 s"):
+        run_point(Protocol(duration=0.2))
+    with pytest.raises(ValueError, match="one above over"):
+        Protocol(fractions=(0.5, 1.0))
+    with pytest.raises(ValueError, match="ascending"):
+        Protocol(fractions=(1.0, 0.5, 1.5))
 
 
 def test_region_labels_and_margin():
@@ -127,27 +194,71 @@ def test_solve_lean_reports_unreachable_positions():
     assert solve_lean(lambda a: 2 * a, 3.0, (-0.5, 0.5)) is None
 
 
-def test_baseline_on_the_lip_runs_the_protocol():
-    env_factory = partial(make_env, "LIPStand-v0", {"random_pushes": False, "reset_noise_scale": 0})
-    region = Region(np.array([0.0]), np.array([-0.1, 0.1]),
-                    np.array([-0.4, -0.4]), np.array([0.4, 0.4]))  # fmt: skip
-    agent = partial(load_agent, "baseline", "LIPStand-v0")
-    result = evaluate("LIPStand-v0", "baseline", region, env_factory, agent,
-                      ("lip_x", (-0.5, 0.5)), Protocol(n_magnitudes=2, horizon=2.0))  # fmt: skip
-    assert len(result.outcomes) == 4
-    assert result.scores["max_impulse_forward_Ns"] > 0
-    assert all(math.isfinite(o.xdot) for o in result.outcomes)
+def write_push(path, model, body, joint, points):
+    """A push-protocol dataset of ``(x, lean, direction, J* or None)`` points."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from bobgym.labelers import dataset as ds
+    from bobgym.models import model_hash
+
+    rows = [
+        {"model": model, "x": x, "y": 1.12, "direction": "max" if d > 0 else "min", "value": j,
+         "lean": lean, "lean_joint": joint, "pulse_duration": 0.1, "pulse_body": body,
+         "profile": "flat", "torque_model": "constant",
+         "status": "max_iter" if j is None else "ok", "solve_s": 1.0, "iterations": 10,
+         "violation": 0.0, "worst_constraint": "", "n_intervals": 40,
+         "horizon": 3.0, "mesh_power": 2.0, "model_hash": model_hash(model),
+         "version": ds.package_version()}
+        for x, lean, d, j in points
+    ]  # fmt: skip
+    pq.write_table(pa.Table.from_pylist(rows, schema=PUSH_SCHEMA), path)
+    return path
+
+
+def test_push_dataset_loads_for_its_env(tmp_path):
+    path = write_push(tmp_path / "flat.push.parquet", "flat", "trunk", "ankle",
+                      [(0.0, 0.0, 1, 5.0), (0.0, 0.0, -1, None)])  # fmt: skip
+    boundary = load_push("FlatFootStand-v0", path)
+    assert (boundary.duration, boundary.body, boundary.lean_joint) == (0.1, "trunk", "ankle")
+    assert [(p.direction, p.impulse, p.status) for p in boundary.points] == [
+        (1, 5.0, "ok"), (-1, None, "max_iter")]  # fmt: skip
+    with pytest.raises(ValueError, match="do not match model"):
+        load_push("SegmentedFootStand-v0", path)
+
+
+def test_baseline_on_the_lip_from_the_command_line(tmp_path, monkeypatch, capsys):
+    """The whole command on a one-point LIP boundary; no BoB in the working directory."""
+    push = write_push(tmp_path / "lip.push.parquet", "lip", "com", "lip_x",
+                      [(0.0, 0.0, 1, 8.0), (0.0, 0.0, -1, 6.0)])  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    args = ["evaluate", "--env", "LIPStand-v0", "--agent", "baseline", "--push", str(push),
+            "--trials", "trials.jsonl", "--json"]  # fmt: skip
+    assert main(args) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert list(s) == list(SCORE_KEYS)
+    assert (s["n_trials"], s["n_points"], s["n_points_unsolved"]) == (16, 2, 0)
+    assert s["max_impulse_forward_Ns"] > 0 and s["bob_coverage"] is None
+    rows = [json.loads(line) for line in (tmp_path / "trials.jsonl").read_text().splitlines()]
+    assert len(rows) == 16 and all(math.isfinite(r["xdot"]) for r in rows)
+    assert [r["ratio"] for r in rows[:8]] == pytest.approx(Protocol().fractions)
 
 
 @pytest.mark.parametrize(
     ("args", "message"),
     [
         (["--env", "BLIPMWalk-v0", "--agent", "baseline"], "no Boundary of Balance"),
-        (["--env", "FlatFootStand-v0", "--agent", "baseline", "--bob", "nowhere.parquet"],
-         "no BoB dataset at nowhere.parquet"),
+        (["--env", "FlatFootStand-v0", "--agent", "baseline", "--push", "nowhere.push.parquet"],
+         "no push-protocol boundary at nowhere.push.parquet: compute it with `bobgym bob "
+         "--model flat --protocol push --out nowhere.push.parquet`"),
+        (["--env", "FlatFootStand-v0", "--agent", "baseline", "--push", "PUSH", "--bob",
+          "nowhere.parquet"], "no BoB dataset at nowhere.parquet"),
     ],
 )  # fmt: skip
-def test_bad_input_is_one_line_exit_2(args, message, capsys):
+def test_bad_input_is_one_line_exit_2(args, message, capsys, tmp_path):
+    push = write_push(tmp_path / "flat.push.parquet", "flat", "trunk", "ankle",
+                      [(0.0, 0.0, 1, 5.0)])  # fmt: skip
+    args = [str(push) if a == "PUSH" else a for a in args]
     assert main(["evaluate", *args]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import pytest
 
 from bobgym.labelers.model.contact import (
-    BORDER_MARGIN,
     FootParams,
     border_distance,
     cop_limit_surfaces,
@@ -14,7 +14,7 @@ from bobgym.labelers.model.contact import (
     smooth_step,
 )
 from bobgym.models import load_model
-from bobgym.models.contact_modes import contact_mode
+from bobgym.models.stance import PROFILES
 
 
 def _foot() -> FootParams:
@@ -26,7 +26,8 @@ def test_foot_params_from_mjcf() -> None:
     assert (foot.fl, foot.hl, foot.al, foot.tl, foot.mu) == (0.23, 0.081, 0.078, 0.074, 0.8)
 
 
-def test_surfaces_match_modes_away_from_borders() -> None:
+@pytest.mark.parametrize("profile", PROFILES.values(), ids=PROFILES)
+def test_surfaces_match_modes_away_from_borders(profile) -> None:
     foot = _foot()
     rng = np.random.default_rng(0)
     seen: set[int] = set()
@@ -36,10 +37,10 @@ def test_surfaces_match_modes_away_from_borders() -> None:
         t2 = t1 + rng.uniform(0.0, 1.0)  # toe joint q5 >= 0: theta2 >= theta1
         if rng.random() < 0.3:
             t2 = rng.uniform(-0.05, 0.05)
-        mode = contact_mode(t1, t2)
-        if mode not in (1, 2, 4, 5, 7) or border_distance(t1, t2) < BORDER_MARGIN:
+        mode = profile.mode(t1, t2)
+        if mode not in (1, 2, 4, 5, 7) or border_distance(t1, t2, profile) < profile.border_margin:
             continue
-        lo, hi = cop_limit_surfaces(t1, t2, foot)
+        lo, hi = cop_limit_surfaces(t1, t2, foot, profile)
         plo, phi = piecewise_limits(mode, foot)
         assert abs(lo - plo) < 1e-3 and abs(hi - phi) < 1e-3, (t1, t2, mode, lo, hi)
         seen.add(mode)

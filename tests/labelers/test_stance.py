@@ -21,23 +21,35 @@ def _random_states(st: StanceModel, rng: np.random.Generator, n: int):
 
 
 @pytest.mark.parametrize("name", ["flat", "segmented"])
-def test_newton_euler_equals_mujoco_inverse_dynamics(name: str) -> None:
+@pytest.mark.parametrize("push_body", ["trunk", "thigh"])
+def test_newton_euler_equals_mujoco_inverse_dynamics(name: str, push_body: str) -> None:
+    """Ground reaction, COP and torques, with a push on a body (MuJoCo's ``xfrc_applied`` at
+    its COM): what mj_inverse needs, to 1e-8."""
     model = load_model(name)
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    st = StanceModel(model, rocking=name == "segmented")
+    st = StanceModel(model, rocking=name == "segmented", push_body=push_body)
     f = ca.Function(
-        "ne", [st.r, st.rd, st.rdd, st.toe_share], [st.fx, st.fz, st.px, st.tau, st.com]
+        "ne",
+        [st.r, st.rd, st.rdd, st.toe_share, st.push],
+        [st.fx, st.fz, st.px, st.tau, st.com],
     )
     data = mujoco.MjData(model)
     foot, toe = model.body("foot").id, model.body("toe").id
+    pushed = model.body(push_body).id
     rng = np.random.default_rng(0)
     for r, rd, rdd in _random_states(st, rng, 100):
         share = rng.uniform() if name == "segmented" else 0.0
-        fx, fz, px, tau, com = (np.array(v).ravel() for v in f(r, rd, rdd, share))
+        push = rng.normal(0.0, 300.0)
+        fx, fz, px, tau, com = (np.array(v).ravel() for v in f(r, rd, rdd, share, push))
         data.qpos[:], data.qvel[:], data.qacc[:] = st.full(r, rd, rdd)
+        data.xfrc_applied[:] = 0.0
+        data.xfrc_applied[pushed, 0] = push
         mujoco.mj_inverse(model, data)
         jac = np.zeros((3, model.nv))
         gen = np.zeros(model.nv)
+        # mj_inverse returns every applied force: xfrc_applied's J^T f is part of it
+        mujoco.mj_jac(model, data, jac, None, data.xipos[pushed], pushed)
+        gen += jac.T @ np.array([push, 0.0, 0.0])
         for body, w in ((foot, 1 - share), (toe, share)):
             mujoco.mj_jac(model, data, jac, None, np.array([px[0], 0.0, 0.0]), body)
             gen += w * jac.T @ np.array([fx[0], 0.0, fz[0]])

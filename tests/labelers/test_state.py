@@ -1,0 +1,130 @@
+"""Ground truth from a given state: the footed LIP's closed forms, the stance check, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from bobgym.cli import main
+from bobgym.labelers.analysis.lip import lip_params_from_model
+from bobgym.labelers.model.contact import FootParams
+from bobgym.labelers.push_boundary import PushConfig, load_push_boundary, run_push
+from bobgym.labelers.state import Pulse, StateLabeler
+from bobgym.models import load_model
+from bobgym.models.posture import stand
+
+T = 0.1  # s, the protocol's pulse
+
+
+@pytest.fixture(scope="module")
+def lip():
+    return StateLabeler("lip")
+
+
+def _lip_constants():
+    model = load_model("lip")
+    p, foot = lip_params_from_model(model), FootParams.from_model(model)
+    mass = float(model.body_subtreemass[model.body("com").id])
+    return mass, p.omega, -foot.hl, foot.fl - foot.hl
+
+
+def lip_impulse(x0: float, direction: int) -> float:
+    """J* of the LIP at rest at x0: with the COP on the far edge p from t = 0 the pulse F gives
+    x(T) - p + F/(m w^2) = (x0 - p + F/(m w^2)) cosh(w T), v(T) = w (...) sinh(w T); Eq. 15
+    (the XCoM x + v / w on the edge) then bounds F: F* = m w^2 |p - x0| e^(wT) / (e^(wT) - 1)."""
+    mass, w, lo, hi = _lip_constants()
+    edge = hi if direction > 0 else lo
+    e = math.exp(w * T)
+    return mass * w**2 * abs(edge - x0) * e / (e - 1) * T
+
+
+@pytest.mark.parametrize("x0", [0.0, 0.06, -0.04])
+@pytest.mark.parametrize("direction", [1, -1])
+def test_lip_push_boundary_is_its_closed_form(lip, x0, direction):
+    res = lip.push_point(np.array([x0]), direction, T)
+    assert res.status == "ok"
+    assert direction * res.value == pytest.approx(lip_impulse(x0, direction), rel=1e-3)
+
+
+def test_lip_ray_margin_is_its_closed_form(lip):
+    """(x, s v) recovers iff its XCoM x + s v / w lies on the foot (Eq. 15)."""
+    _, w, lo, hi = _lip_constants()
+    x, v = 0.02, 0.2
+    m = lip.margin(np.array([x]), np.array([v]))
+    assert (m.status_min, m.status_max) == ("ok", "ok")
+    assert m.s_max == pytest.approx((hi - x) * w / v, rel=1e-3)
+    assert m.s_min == pytest.approx((lo - x) * w / v, rel=1e-3)
+    assert m.balanced and m.com_velocity == pytest.approx(v)
+    assert m.velocity_margin == pytest.approx(min(1 - m.s_min, m.s_max - 1) * v)
+
+
+def test_lip_known_pulse_decides_a_state_at_rest(lip):
+    f_star = lip_impulse(0.0, 1) / T
+    inside = lip.margin(np.array([0.0]), np.array([0.0]), Pulse(0.97 * f_star, T, "com"))
+    outside = lip.margin(np.array([0.0]), np.array([0.0]), Pulse(1.03 * f_star, T, "com"))
+    assert inside.at_rest and inside.balanced is True
+    assert outside.balanced is not True
+
+
+def test_push_dataset_round_trip(tmp_path):
+    out = tmp_path / "lip.push.parquet"
+    summary = run_push(PushConfig("lip", max_points=2), out=out)
+    boundary = load_push_boundary(out, "lip")
+    assert boundary.duration == T and boundary.body == "com" and boundary.lean_joint == "lip_x"
+    j = boundary.impulse(0.0, 1)
+    assert j == pytest.approx(lip_impulse(0.0, 1), rel=1e-3)
+    assert len(boundary.points) == summary["solves"] == 8
+    again = run_push(PushConfig("lip", max_points=2), out=out)  # resumes: nothing re-solved
+    assert again["points"] == summary["points"]
+    with pytest.raises(ValueError, match="another protocol"):
+        run_push(PushConfig("lip", duration=0.2, max_points=2), out=out)
+
+
+@pytest.fixture(scope="module")
+def flat():
+    return StateLabeler("flat")
+
+
+def test_flat_recovers_from_home_and_bad_states_are_refused(flat):
+    m = flat.mjmodel
+    data = mujoco.MjData(m)
+    stand(m, data)
+    qpos, qvel = data.qpos.copy(), np.zeros(m.nv)
+    assert flat.recover(qpos, qvel).status == "ok"
+    with pytest.raises(ValueError, match="qpos of 7"):
+        flat.stance_state(qpos[:-1], qvel)
+    with pytest.raises(ValueError, match="non-finite"):
+        flat.stance_state(np.where(np.arange(m.nq) == 3, np.nan, qpos), qvel)
+    lifted = qpos.copy()
+    lifted[m.joint("footz").qposadr[0]] += 0.02
+    with pytest.raises(ValueError, match="outside the stance: the foot is 20.0 mm"):
+        flat.stance_state(lifted, qvel)
+    with pytest.raises(ValueError, match="contact mode 4 not in"):
+        flat.stance_state(qpos, qvel, mode=4)
+    with pytest.raises(ValueError, match="acts on 'trunk', not 'head'"):
+        flat.recover(qpos, qvel, Pulse(10.0, 0.1, "head"))
+    with pytest.raises(ValueError, match="unknown body 'nose'"):
+        StateLabeler("flat", body="nose")
+
+
+def test_label_command_writes_margins_and_refuses_bad_states(tmp_path, capsys):
+    states = tmp_path / "states.parquet"
+    pq.write_table(pa.table({"qpos": [[0.02], [0.0]], "qvel": [[0.2], [0.0]]}), states)
+    out = tmp_path / "margins.parquet"
+    assert main(["label", "--model", "lip", "--states", str(states), "--out", str(out),
+                 "--json"]) == 0  # fmt: skip
+    rows = pq.read_table(out).to_pylist()
+    assert [r["balanced"] for r in rows] == [True, True] and rows[1]["at_rest"]
+    capsys.readouterr()
+    bad = tmp_path / "bad.parquet"
+    pq.write_table(pa.table({"qpos": [[0.0, 1.0]], "qvel": [[0.0]]}), bad)
+    out2 = tmp_path / "none.parquet"
+    assert main(["label", "--model", "lip", "--states", str(bad), "--out", str(out2)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "state 0" in err and "qpos of 1" in err
+    assert not out2.exists()
