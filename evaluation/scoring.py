@@ -234,10 +234,6 @@ class Runner:
         recovered = termination is None and rest.at_rest
         return Outcome(trial, *post, recovered, termination, k * self.dt)
 
-    def com_x(self, lean: float) -> float:
-        _, info = self.reset({"joints": {self.joint: lean}})
-        return float(info["com"][0])
-
     def search(self, task: Search) -> PointResult:
         """The scored trials of a point, then its J_agent (reusing their outcomes)."""
         p = task.point
@@ -273,22 +269,6 @@ def grid_then_bisect(
             return low
         low = point
     return low
-
-
-def solve_lean(com_x: Callable[[float], float], x_target: float, bracket: tuple[float, float],
-               tol: float = 1e-5) -> float | None:  # fmt: skip
-    """The lean with ``com_x(lean) = x_target`` by bisection in ``bracket`` (None: not reached)."""
-    lo, hi = bracket
-    f_lo, f_hi = com_x(lo) - x_target, com_x(hi) - x_target
-    if f_lo * f_hi > 0:
-        return None
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        f_mid = com_x(mid) - x_target
-        if abs(f_mid) < tol:
-            return mid
-        lo, hi, f_lo = (mid, hi, f_mid) if f_mid * f_lo > 0 else (lo, mid, f_lo)
-    return 0.5 * (lo + hi)
 
 
 def searches(boundary: PushBoundary, protocol: Protocol) -> list[Search]:

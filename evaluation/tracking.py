@@ -27,7 +27,6 @@ import numpy as np
 from bobgym.labelers.model.contact import cop_limit_surfaces, flat_limits
 from bobgym.labelers.model.stance import ROOT
 from bobgym.labelers.ocp.compiled import compiled
-from bobgym.models.contact_modes import FOOT_FLAT
 
 BANDWIDTH = 10.0  # rad/s, natural frequency of the PD on the stance coordinates
 COP_MARGIN = 0.005  # m the COP is kept inside its limits
@@ -45,19 +44,22 @@ class StanceTracker:
         st = problem.stance
         n = st.nr
         self.n = n
-        r, rd, rdd = st.r, st.rd, st.rdd
-        o = problem.quantities(r=r, rd=rd, rdd=rdd)
+        r, rd, rdd, push = st.r, st.rd, st.rdd, st.push
+        o = problem.quantities(r=r, rd=rd, rdd=rdd, push=push)
         self.actuated = [int(model.jnt_dofadr[model.actuator_trnid[a, 0]]) for a in range(model.nu)]
         self.gear = model.actuator_gear[:, 0].copy()
         if problem.segmented:
-            lo, hi = cop_limit_surfaces(r[problem.index("theta1")], o["t2"], problem.foot)
+            theta1 = r[problem.index("theta1")]
+            lo, hi = cop_limit_surfaces(theta1, o["t2"], problem.foot, problem.profile)
         else:
             lo, hi = flat_limits(problem.foot)
         # fz, fx, moment (px fz) and the actuated torques: affine in rdd
         lin = ca.vertcat(o["fy"], o["fx"], o["px"] * o["fy"], o["tau"][self.actuated])
         dq_dr = ca.jacobian(st.qd, rd)  # MuJoCo velocities per unit stance rate
         fn = ca.Function(
-            "tracking", [r, rd, rdd], [lin, ca.jacobian(lin, rdd), ca.vertcat(lo, hi), dq_dr]
+            "tracking",
+            [r, rd, rdd, push],
+            [lin, ca.jacobian(lin, rdd), ca.vertcat(lo, hi), dq_dr],
         )
         self._fn = compiled(fn)
         self._mass = np.zeros((model.nv, model.nv))
@@ -81,12 +83,13 @@ class StanceTracker:
         )
 
     def fold(self, r: np.ndarray, rd: np.ndarray) -> tuple[float, float]:
-        """The part of a planned foot angle theta1 (and its rate) inside the paper's flat band:
-        heel-pad deformation, which MuJoCo's rigid foot shows as the ankle angle instead (the
-        shank keeps its world angle); zero for the flat foot."""
+        """The part of a planned foot angle theta1 (and its rate) inside the problem's flat band
+        (its contact profile's: the paper's heel-pad deformation, the env's soft-contact
+        penetration), which MuJoCo's rigid foot shows as the ankle angle instead (the shank keeps
+        its world angle); zero for the flat foot."""
         if not self._rocking:
             return 0.0, 0.0
-        lo, hi = FOOT_FLAT
+        lo, hi = self.problem.profile.foot_flat
         return float(np.clip(r[0], lo, hi)), float(rd[0]) if lo < r[0] < hi else 0.0
 
     def state(
@@ -117,13 +120,19 @@ class StanceTracker:
         qpos, qvel, _ = self.problem.stance.full(r, rd)
         return qpos, qvel
 
-    def control(self, data: mujoco.MjData, ref: tuple[np.ndarray, np.ndarray, np.ndarray]):
-        """Actuator controls for the reference sample ``ref = (r*, rd*, rdd*)``."""
+    def control(
+        self,
+        data: mujoco.MjData,
+        ref: tuple[np.ndarray, np.ndarray, np.ndarray],
+        push: float = 0.0,
+    ):
+        """Actuator controls for the reference sample ``ref = (r*, rd*, rdd*)`` while a known
+        horizontal force ``push`` (N) acts on the problem's push body."""
         r, rd = self.state(data, ref)
         r_ref, rd_ref, rdd_ref = ref
         w = BANDWIDTH
         want = rdd_ref + w**2 * (r_ref - r) + 2 * w * (rd_ref - rd)
-        lin, jac, limits, dq_dr = (np.array(v) for v in self._fn(r, rd, rdd_ref))
+        lin, jac, limits, dq_dr = (np.array(v) for v in self._fn(r, rd, rdd_ref, push))
         lin = lin.ravel() - jac @ rdd_ref  # the affine pieces at rdd = 0
         lo, hi = limits.ravel()
         tau_lo, tau_hi = self.problem.strength.limits(data.qpos, data.qvel)

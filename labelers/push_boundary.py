@@ -275,3 +275,20 @@ def run_push(
         "median_solve_s": float(np.median([r["solve_s"] for r in rows])) if rows else None,
         "points": [{k: r[k] for k in ("x", "lean", "direction", "value", "status")} for r in rows],
     }  # fmt: skip
+
+
+def load_push_trajectories(path: Path, model: str) -> dict[tuple[float, int], list[float]]:
+    """The optimal decision vectors of a push-protocol dataset's ``ok`` points, by
+    ``(x~ to 0.1 mm, direction)`` (warm starts of the replay's plans)."""
+    import pyarrow.parquet as pq
+
+    from bobgym.models import model_hash
+
+    rows = ds.load_dataset(Path(path), model, model_hash(model), PUSH_SCHEMA).to_pylist()
+    ok = {ds.key(r) for r in rows if r["status"] == "ok"}
+    trajs = pq.read_table(ds.traj_path(Path(path))).to_pylist()
+    return {
+        (round(t["x"], 4), DIRECTION_SIGN[t["direction"]]): t["w"]
+        for t in trajs
+        if ds.key(t) in ok
+    }

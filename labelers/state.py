@@ -43,6 +43,11 @@ RANGE_TOL = 1e-3  # rad beyond a joint range still accepted (and clipped)
 # impulse is then J* (a lower bound by 1 %)
 POLISH = 0.99
 DEFAULT_PROFILE = "env"
+#: the transcription of a state problem, over the BoB's (``bobgym.labelers.bob.TRANSCRIPTION``):
+#: the whole body on 60 intervals (40 leave the segmented foot's roll from ball to heel between
+#: knots, where the re-check finds the COP 30 tolerances out) and up to 2000 iterations (the
+#: segmented forward push from home converges in 1642 cold, measured)
+STATE_TRANSCRIPTION = {catalogue.WHOLE_BODY: {"n_intervals": 60, "max_iter": 2000}}
 
 
 @dataclass(frozen=True)
@@ -111,7 +116,11 @@ class StateLabeler:
         profile: str = DEFAULT_PROFILE,
         torque_model: str = DEFAULT_TORQUE_MODEL,
         body: str | None = None,
+        margins: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None:
+        """``margins``: robustness margins of a replay's plans (COP m, normal force and friction
+        as fractions of m g, :class:`~bobgym.labelers.ocp.wholebody.WholeBodyProblem`); none
+        for ground truth."""
         spec = bob_model(model)
         self.name, self.family = model, spec.family
         self.mjmodel = load_model(model)
@@ -122,11 +131,12 @@ class StateLabeler:
         if self.family == catalogue.LIP:
             self.base = LipProblem(self.mjmodel)
         else:
+            cop, fz, mu = margins
             self.base = WholeBodyProblem(
-                self.mjmodel, torque_model=torque_model, impulse_body=self.body, profile=profile
+                self.mjmodel, cop, fz, mu, torque_model, impulse_body=self.body, profile=profile
             )
         self.profile = getattr(self.base, "profile", contact_profile(profile))
-        self.options = transcription_options(model)
+        self.options = {**transcription_options(model), **STATE_TRANSCRIPTION.get(self.family, {})}
         self._transcriptions: dict[tuple[str, float], Transcription] = {}
 
     # ------------------------------------------------------------------ states
@@ -232,13 +242,14 @@ class StateLabeler:
         lo, hi = np.full(3 * nv, -np.inf), np.full(3 * nv, np.inf)
         lo[:nb] = hi[:nb] = r0
         (lo[nb], hi[nb]), (lo[nb + 1], hi[nb + 1]) = scale, force
-        if w0 is None:
+        cold = w0 is None
+        if cold:
             s0 = float(np.clip(1.0, *scale))
             f0 = float(np.clip(0.0, *force)) if np.isfinite(force).any() else 0.0
             w0 = prob.state_guess(r0, s0 * rd0, tr.t, s0, f0)
         par = np.append(rd0, com[1])
         knot0 = (lo, hi)
-        if multipliers is None and getattr(self.base, "segmented", False):
+        if cold and getattr(self.base, "segmented", False):
             first = tr.solve_state(par, sign, knot0, w0, q_bounds=self._pinned(tr))
             if first.status == "ok":
                 w0, multipliers, monotone = first.w, first.multipliers, True
@@ -250,8 +261,8 @@ class StateLabeler:
     def _pinned(self, tr: Transcription) -> tuple[np.ndarray, np.ndarray]:
         """Coordinate bounds with the segmented foot's theta1 and toe held flat."""
         lo, hi = tr.problem.q_bounds()
-        lo, hi = lo + JOINT_RANGE_MARGIN, hi - JOINT_RANGE_MARGIN
-        for name, value in (("theta1", 0.0), ("toe", JOINT_RANGE_MARGIN)):
+        lo, hi = lo + JOINT_RANGE_MARGIN, hi - JOINT_RANGE_MARGIN  # the NLP's own margin
+        for name, value in (("theta1", 0.0), ("toe", 0.0)):  # flat: the toe at its range's end
             k = self.base.index(name)
             lo[k] = hi[k] = value
         return lo, hi

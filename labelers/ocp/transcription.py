@@ -38,6 +38,9 @@ DIRECTIONS = {"max": 1.0, "min": -1.0}
 JOINT_RANGE_TOL = 1e-4  # rad, re-check tolerance on the joint ranges between knots
 JOINT_RANGE_MARGIN = 5e-4  # rad, the NLP keeps the knots this far inside the joint ranges
 PULSE_RAMP = 2e-3  # s, the pulse's ramp down at its end: one physics step of the envs
+# s: a given initial state may hold a joint at its range's end (the knee straight); over the
+# first RANGE_RELAX_S the knots and the spline keep to the range itself, not its margin
+RANGE_RELAX_S = 0.02
 
 Pair = tuple[np.ndarray, np.ndarray]  # lower and upper bounds, or IPOPT's (lam_x, lam_g)
 
@@ -274,7 +277,10 @@ class Transcription:
         lbg.append(np.tile(path_lb, n1))
         ubg.append(np.tile(path_ub, n1))
         lbq, ubq = self._q_nlp_bounds
-        self._first_range_rows = []  # g rows of the joint ranges inside the first interval
+        # g rows of the joint ranges inside the intervals that start before RANGE_RELAX_S
+        self._first_range_rows = []
+        early = int(np.sum(self.t[:-1] < RANGE_RELAX_S))
+        self._early_knots = early
         for j in range(1, self.interior_points + 1):
             zi = self._interior(knots, j / (self.interior_points + 1))
             qi, vi, ai = zi[:nv, :], zi[nv : 2 * nv, :], zi[2 * nv :, :]
@@ -282,7 +288,7 @@ class Transcription:
             lbg.append(np.tile(path_lb, n))
             ubg.append(np.tile(path_ub, n))
             offset = sum(int(np.size(b)) for b in lbg)
-            self._first_range_rows += list(range(offset, offset + len(self.limited)))
+            self._first_range_rows += list(range(offset, offset + early * len(self.limited)))
             g.append(ca.vec(qi[self.limited, :]))
             lbg.append(np.tile(lbq[self.limited], n))
             ubg.append(np.tile(ubq[self.limited], n))
@@ -597,8 +603,15 @@ class Transcription:
             solver = self.solver
         else:
             solver = self._warm_solver("restart" if monotone else "neighbour")
-        # a given joint at its range's end (the knee straight) leaves it over the first interval
-        # only as far as the range allows, not by the knots' margin
+        # a given joint at its range's end (the knee straight) may stay there a while: the early
+        # knots and spline keep to the range itself (RANGE_RELAX_S)
+        lbq, ubq = self.problem.q_bounds()
+        nv = self.problem.nv
+        for k in range(1, self._early_knots + 1):
+            q = slice(k * nz, k * nz + nv)
+            pinned = lbw[q] == ubw[q]
+            lbw[q] = np.where(pinned, lbw[q], np.maximum(lbq, lbw[q] - JOINT_RANGE_MARGIN))
+            ubw[q] = np.where(pinned, ubw[q], np.minimum(ubq, ubw[q] + JOINT_RANGE_MARGIN))
         lbg, ubg = self.lbg.copy(), self.ubg.copy()
         rows = self._first_range_rows
         lbg[rows] -= JOINT_RANGE_MARGIN

@@ -18,7 +18,6 @@ from bobgym.evaluation.scoring import (
     evaluate,
     load_push,
     load_region,
-    solve_lean,
     trial_rows,
 )
 from bobgym.labelers.push_boundary import PUSH_SCHEMA, PushBoundary, PushPoint
@@ -187,11 +186,6 @@ def test_closed_range_comes_from_infeasible_rows_only():
             [(-0.2, "infeasible"), (-0.1, "max_iter"), (0.0, "ok"), (0.1, "ok"),
              (0.2, "failed_check"), (0.3, "failed_check")]]  # fmt: skip
     assert closed_range(rows) == (-0.2, np.inf)
-
-
-def test_solve_lean_reports_unreachable_positions():
-    assert solve_lean(lambda a: 2 * a, 0.3, (-0.5, 0.5)) == pytest.approx(0.15, abs=1e-5)
-    assert solve_lean(lambda a: 2 * a, 3.0, (-0.5, 0.5)) is None
 
 
 def write_push(path, model, body, joint, points):

@@ -128,3 +128,20 @@ def test_label_command_writes_margins_and_refuses_bad_states(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "state 0" in err and "qpos of 1" in err
     assert not out2.exists()
+
+
+def test_the_grid_starts_from_the_env_s_own_lean():
+    """The push grid's posture at x~ is the state ``env.reset(options={"joints": ...})`` gives
+    (what bobgym evaluate starts from), and a lean beyond the bracket is not on the grid."""
+    import gymnasium as gym
+
+    from bobgym.labelers.push_boundary import LEAN_JOINTS, grid
+    from bobgym.models.posture import lean_for_com
+
+    model = load_model("flat")
+    env = gym.make("bobgym:FlatFootStand-v0", random_pushes=False, reset_noise_scale=0.0)
+    assert LEAN_JOINTS["whole_body"] == env.unwrapped.LEAN_JOINT
+    for x, lean in grid(PushConfig("flat", max_points=3))[1]:
+        _, info = env.reset(seed=0, options={"joints": {"ankle": lean}})
+        assert info["com"][0] == pytest.approx(x, abs=2e-5)
+    assert lean_for_com(model, "ankle", 2.0, (-0.3, 0.3)) is None
