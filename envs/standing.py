@@ -11,10 +11,11 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
+from bobgym import catalogue
 from bobgym.envs.base import BobgymEnv, PushSchedule, validate_action
 from bobgym.models import custom_numeric, model_path
 from bobgym.models.posture import ROOT_JOINTS, foot_angles, foot_bodies, home_com
-from bobgym.models.stance import ENV
+from bobgym.models.stance import ENV, FALL_HEIGHTS
 from bobgym.models.strength import DEFAULT_TORQUE_MODEL, Strength, check_torque_model
 
 SOLE_POINTS = ("heel", "ball", "toe")  # contact geoms, in observation order
@@ -113,7 +114,6 @@ class StandingEnv(BobgymEnv):
     #: a rigid lean about the ankle: the evaluation's canonical lean and the velocity kick's axis
     LEAN_JOINT = "ankle"
     ALLOWED_MODES: tuple[int, ...] = (1,)
-    DEFAULT_FALL_HEIGHT = 0.7
     DEFAULT_PUSH_BODY = "trunk"
     RESET_OPTIONS = ("kick", "joints")
 
@@ -166,7 +166,8 @@ class StandingEnv(BobgymEnv):
         self._reset_noise_scale = reset_noise_scale
         self._weights = (com_position_weight, com_velocity_weight, posture_weight, ctrl_cost_weight)
         self._healthy_reward = healthy_reward
-        self._fall_height = self.DEFAULT_FALL_HEIGHT if fall_height is None else fall_height
+        default_fall = FALL_HEIGHTS[catalogue.model(self.MODEL).family]
+        self._fall_height = default_fall if fall_height is None else fall_height
         self._max_slip = max_slip
         self._torque_model = check_torque_model(torque_model)
         BobgymEnv.__init__(
@@ -203,6 +204,7 @@ class StandingEnv(BobgymEnv):
         slot_by_name = {n: i for i, n in enumerate(self._sole_names)}
         self._point_slots = tuple(slot_by_name.get(n) for n in SOLE_POINTS)  # heel, ball, toe
         self._foot_bodies = foot_bodies(m)
+        self._toe_link = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "toe") >= 0
         self._wrench = np.zeros(6)
         self._torque_lo = -m.actuator_ctrlrange[:, 0]
         self._torque_hi = m.actuator_ctrlrange[:, 1]
@@ -390,7 +392,7 @@ class StandingEnv(BobgymEnv):
             "other_contact": other_contact,
             "cop": cop_num / fz if fz > 1e-6 else float("nan"),
             "grf": sole_force.sum(axis=0),
-            "mode": self.profile.mode(theta_foot, theta_toe, touching),
+            "mode": self.profile.mode(theta_foot, theta_toe, touching, self._toe_link),
         }
 
     def _obs(self, state: dict) -> np.ndarray:
@@ -494,7 +496,6 @@ class LIPStandEnv(StandingEnv):
     MODEL = "lip"
     LEAN_JOINT = "lip_x"
     ALLOWED_MODES = (1,)
-    DEFAULT_FALL_HEIGHT = 0.9
     DEFAULT_PUSH_BODY = "com"
 
     def _setup_indices(self, push_body: str) -> None:

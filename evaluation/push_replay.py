@@ -11,8 +11,8 @@ f J* on the boundary's body from t = 0), and driven by the re-plan-and-track mac
    with the most robust of :data:`~bobgym.evaluation.replay.MARGINS` that still plans.
 2. **Track.** :class:`~bobgym.evaluation.tracking.StanceTracker` every physics step, told the
    pulse's force, while the env applies the pulse through its own ``push_force``; the env's
-   ``measure`` and ``termination`` judge every step, and upright rest at the end is
-   :class:`bobgym.envs.rest.RestRule`'s.
+   ``measure`` and ``termination`` judge the state at the end of every control step (as in an
+   episode), and upright rest at the end is :class:`bobgym.envs.rest.RestRule`'s.
 
 At f = 0.95 a replay shows J* reachable; at f = 1.05 a recovered replay would mean the labeler's
 J* is only a local optimum.
@@ -35,6 +35,8 @@ from bobgym.labelers.ocp.transcription import spline
 from bobgym.labelers.push_boundary import PushBoundary, PushPoint
 from bobgym.labelers.state import Pulse, StateLabeler
 from bobgym.parallel import check_workers, map_tasks
+
+PLAN_MAX_ITER = 300  # IPOPT iterations of a plan (warm-started; a failing one stops early)
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,8 @@ class PushReplayer:
             StateLabeler(model, boundary.profile, body=boundary.body, margins=m, **kwargs)
             for m in MARGINS
         ]
+        for planner in self.planners:  # warm from the J* optimum, a plan converges in far fewer
+            planner.options["max_iter"] = PLAN_MAX_ITER
         self.tracker = StanceTracker(self.planners[-1].base, self.sim.model)
         self._root_z = int(self.sim.model.joint(ROOT[1]).qposadr[0])
 
@@ -114,17 +118,22 @@ class PushReplayer:
         if res.status == "ok":
             plain = res
             for m_, planner in zip(MARGINS, self.planners):
-                res = plain if planner is self.planners[-1] else planner.recover(
-                    qpos, qvel, pulse, w0=plain.w
+                res = (
+                    plain
+                    if planner is self.planners[-1]
+                    else planner.recover(qpos, qvel, pulse, w0=plain.w)
                 )
                 if res.status == "ok":
                     plan, margins, tr = res, m_, planner.transcription("scale", b.duration)
                     break
-        if plan is None:  # the post-pulse state while the tracker holds the lean (cross-check)
-            r0 = self.planners[-1].stance_state(qpos, qvel)[0]
-            hold = [np.array([0.0, b.duration]), np.array([r0, r0]), np.zeros((2, r0.size)),
-                    np.zeros((2, r0.size))]  # fmt: skip
-            t_ref, ref, steps = hold[0], hold[1:], int(round(b.duration / m.opt.timestep))
+        if plan is None and w0 is None:
+            return outcome(f"no plan at any margin ({res.status})")
+        if plan is None:  # the state at the pulse's end along the J* optimum (cross-check)
+            tr = self.planners[-1].transcription("scale", b.duration)
+            nb = tr.problem.nb
+            t_ref, *ref = spline(tr.t, w0, tr.problem.nv, SUBSTEPS)
+            ref = [a[:, :nb] for a in ref]
+            steps = int(round(b.duration / m.opt.timestep))
         else:
             nb = tr.problem.nb
             t_ref, *ref = spline(tr.t, plan.w, tr.problem.nv, SUBSTEPS)
@@ -145,9 +154,13 @@ class PushReplayer:
             if k + 1 == pulse_steps:
                 post.append((d.qpos.copy(), d.qvel.copy()))
             state = sim.measure()
-            termination = sim.termination(state)
+            # the env judges its state once per control step (frame_skip physics steps): a
+            # one-step contact chatter between two is no stance change to it either
+            judged = (k + 1) % sim.frame_skip == 0
+            termination = sim.termination(state) if judged else None
             if plan is None and (post or termination is not None):
-                return outcome(f"no plan at any margin ({res.status})")
+                during = f"; along the J* optimum: {termination}" if termination else ""
+                return outcome(f"no plan at any margin ({res.status}){during}")
             if termination is not None:
                 return outcome(f"{termination} at t={(k + 1) * dt:.3f}", margins)
             rest.update(state["com"], state["com_vel"])

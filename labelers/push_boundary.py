@@ -288,7 +288,5 @@ def load_push_trajectories(path: Path, model: str) -> dict[tuple[float, int], li
     ok = {ds.key(r) for r in rows if r["status"] == "ok"}
     trajs = pq.read_table(ds.traj_path(Path(path))).to_pylist()
     return {
-        (round(t["x"], 4), DIRECTION_SIGN[t["direction"]]): t["w"]
-        for t in trajs
-        if ds.key(t) in ok
+        (round(t["x"], 4), DIRECTION_SIGN[t["direction"]]): t["w"] for t in trajs if ds.key(t) in ok
     }

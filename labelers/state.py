@@ -26,12 +26,13 @@ import numpy as np
 
 from bobgym import catalogue
 from bobgym.labelers.bob import bob_model, transcription_options
-from bobgym.labelers.ocp.from_state import StateProblem
+from bobgym.labelers.ocp.from_state import UPRIGHT_MARGIN, StateProblem
 from bobgym.labelers.ocp.lip_problem import LipProblem
 from bobgym.labelers.ocp.transcription import JOINT_RANGE_MARGIN, PointResult, Transcription
 from bobgym.labelers.ocp.wholebody import WholeBodyProblem
 from bobgym.models import load_model
 from bobgym.models.posture import ROOT_JOINTS, foot_angles, pitch_coefficients
+from bobgym.models.stance import FALL_HEIGHTS
 from bobgym.models.stance import profile as contact_profile
 from bobgym.models.strength import DEFAULT_TORQUE_MODEL
 
@@ -42,6 +43,9 @@ RANGE_TOL = 1e-3  # rad beyond a joint range still accepted (and clipped)
 # polished: a recovery from POLISH times its impulse with the smoothness objective alone, whose
 # impulse is then J* (a lower bound by 1 %)
 POLISH = 0.99
+# m: a replay's plan (any margin) ends this far above the rest rule's least COM height: the
+# tracked posture settles a few mm off the plan's, and the optimum rides the rule's edge
+REPLAY_UPRIGHT_MARGIN = 0.01
 DEFAULT_PROFILE = "env"
 #: the transcription of a state problem, over the BoB's (``bobgym.labelers.bob.TRANSCRIPTION``):
 #: the whole body on 60 intervals (40 leave the segmented foot's roll from ball to heel between
@@ -122,7 +126,7 @@ class StateLabeler:
         as fractions of m g, :class:`~bobgym.labelers.ocp.wholebody.WholeBodyProblem`); none
         for ground truth."""
         spec = bob_model(model)
-        self.name, self.family = model, spec.family
+        self.name, self.family, self.margins = model, spec.family, tuple(margins)
         self.mjmodel = load_model(model)
         self.profile_name = contact_profile(profile).name
         self.body = body or ("com" if self.family == catalogue.LIP else "trunk")
@@ -198,7 +202,8 @@ class StateLabeler:
         data = mujoco.MjData(self.mjmodel)
         data.qpos[:] = qpos
         mujoco.mj_kinematics(self.mjmodel, data)
-        mode = self.profile.mode(*foot_angles(self.mjmodel, data))
+        toe_link = bool(getattr(self.base, "segmented", False))
+        mode = self.profile.mode(*foot_angles(self.mjmodel, data), toe_link=toe_link)
         return self.profile.verdict(mode, 1.0, 0.0, self.base.foot.mu)
 
     # ------------------------------------------------------------------ solves
@@ -206,7 +211,9 @@ class StateLabeler:
         """The (cached) transcription of a :class:`StateProblem` with a pulse of ``pulse_s``."""
         key = (value, round(pulse_s, 6))
         if key not in self._transcriptions:
-            problem = StateProblem(self.base, value, pulse_s)
+            fall = FALL_HEIGHTS[self.family] if self.family == catalogue.WHOLE_BODY else None
+            upright = REPLAY_UPRIGHT_MARGIN if any(self.margins) else UPRIGHT_MARGIN
+            problem = StateProblem(self.base, value, pulse_s, fall, upright)
             pulse = pulse_s if pulse_s > 0 else None
             self._transcriptions[key] = Transcription(problem, pulse=pulse, **self.options)
         return self._transcriptions[key]

@@ -18,14 +18,19 @@ least normal force and most slip allowed. Two profiles exist:
 :meth:`ContactProfile.verdict` is the one stance rule: the standing envs' termination calls it
 with MuJoCo's measured contact, and the labeler's re-check with its model's forces and angles.
 :class:`RestRule` is the standing tasks' "upright rest", shared by the envs' scoring and the
-labeler's final condition of a recovery from a given state.
+labeler's final condition of a recovery from a given state; :data:`FALL_HEIGHTS` their fall.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+from bobgym import catalogue
 from bobgym.models.contact_modes import FEASIBLE_MODES, FOOT_FLAT, TOE_FLAT, contact_mode
+
+#: a fall: the COM below this height (m), by model family; the standing envs end an episode
+#: there and the labeler's recoveries from a given state keep above it
+FALL_HEIGHTS = {catalogue.WHOLE_BODY: 0.7, catalogue.LIP: 0.9}
 
 
 @dataclass(frozen=True)
@@ -42,19 +47,30 @@ class ContactProfile:
     max_slip: float = 0.02  # most slide of a sole point in contact from its place (env)
 
     def mode(
-        self, theta_foot: float, theta_toe: float, touching: tuple[bool, bool, bool] | None = None
+        self,
+        theta_foot: float,
+        theta_toe: float,
+        touching: tuple[bool, bool, bool] | None = None,
+        toe_link: bool = True,
     ) -> int:
         """Contact mode of the global foot and toe angles under this profile's bands.
 
         ``touching`` (heel, ball, toe tip in contact; a simulator's reading) makes a link with two
         sole points on the ground flat whatever its angle: what is left of the angle is the soft
         contacts' penetration (up to 4 mm under an impact, 50 mrad over the short toe), not a
-        rotation. A rigid model (the labeler's) passes None.
+        rotation. A rigid model (the labeler's) passes None. Without a ``toe_link`` (the flat
+        foot) the sole points are one link and the toe angle is the foot's.
         """
         if touching is not None:
             heel, ball, tip = touching
-            theta_foot = 0.0 if heel and ball else theta_foot
-            theta_toe = 0.0 if ball and tip else theta_toe
+            if not toe_link:
+                theta_foot = 0.0 if sum(touching) >= 2 else theta_foot
+            else:
+                theta_foot = 0.0 if heel and ball else theta_foot
+                theta_toe = 0.0 if ball and tip else theta_toe
+        if not toe_link:  # one rigid link: its "toe" lies flat whenever the foot does
+            f0, f1 = self.foot_flat
+            theta_toe = 0.0 if f0 <= theta_foot <= f1 else theta_foot
         return contact_mode(theta_foot, theta_toe, self.foot_flat, self.toe_flat)
 
     @property

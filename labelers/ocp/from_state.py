@@ -9,7 +9,8 @@ fixed by the caller's bounds on knot 0 (:meth:`Transcription.solve_state`), and 
 stance constraints hold with a push ``shape(t) F`` on its push body (``shape``: the pulse's
 on/off value, :func:`~bobgym.labelers.ocp.transcription.pulse_shape`). The end is upright rest
 (:class:`bobgym.models.stance.RestRule`: at rest, the foot flat, the COM at least ``height``
-times its initial height, which is the second parameter), wherever the COM comes to rest.
+times its initial height, which is the second parameter), wherever the COM comes to rest, and the
+whole-body COM never falls below the envs' fall height (:data:`bobgym.models.stance.FALL_HEIGHTS`).
 
 What is extremised (``value``):
 
@@ -28,13 +29,24 @@ from bobgym.labelers.ocp.transcription import BobProblem, Constraints
 from bobgym.models.stance import RestRule
 
 VALUES = ("scale", "impulse")
+UPRIGHT_MARGIN = 2e-3  # m
 CONSTANTS = ("scale", "force")
 
 
 class StateProblem(BobProblem):
     """Recovery from a given state of ``base``'s model (module docstring)."""
 
-    def __init__(self, base: BobProblem, value: str = "scale", duration: float = 0.0) -> None:
+    def __init__(
+        self,
+        base: BobProblem,
+        value: str = "scale",
+        duration: float = 0.0,
+        fall_height: float | None = None,
+        upright_margin: float = UPRIGHT_MARGIN,
+    ) -> None:
+        """``fall_height``: the COM stays above it (m; None: no such constraint);
+        ``upright_margin``: the final COM this far (m) above the rest rule's least height."""
+        self.upright_margin = upright_margin
         if value not in VALUES:
             raise ValueError(f"unknown value {value!r}; choose {', '.join(VALUES)}")
         if value == "impulse" and not duration > 0:
@@ -45,6 +57,7 @@ class StateProblem(BobProblem):
         self.nv = base.nv + len(CONSTANTS)
         self.n_par = base.nv + 1  # the velocity direction u, the initial COM height
         self.rest_rule = RestRule()
+        self.fall_height = fall_height
         self.base_q = ca.SX.sym("r", self.nb)
 
     @property
@@ -59,7 +72,11 @@ class StateProblem(BobProblem):
 
     def path(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, shape: ca.SX | float = 0.0) -> Constraints:
         b = self._split
-        return self.base.stance_constraints(b(q), b(qd), b(qdd), shape * q[self.nb + 1])
+        c = self.base.stance_constraints(b(q), b(qd), b(qdd), shape * q[self.nb + 1])
+        if self.fall_height is not None:  # the env's fall (a COM that low ends the episode)
+            height = self.base.com_state(b(q), b(qd))[1]
+            c.add("com above the fall height", height - self.fall_height, 0.0, np.inf, 1e-4)
+        return c
 
     def initial(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, par: ca.SX) -> Constraints:
         c = Constraints()
@@ -72,7 +89,10 @@ class StateProblem(BobProblem):
         for name, expr, lb, ub, tol in self.base.rest(b(q), b(qd), b(qdd)):
             c.add(name, expr, lb, ub, tol)
         height = self.base.com_state(b(q), b(qd))[1]
-        c.add("final upright", height - self.rest_rule.height * par[self.nb], 0.0, np.inf, 1e-5)
+        # upright by the rest rule, kept UPRIGHT_MARGIN clear of it (a simulator's rest lands on
+        # either side of an exact edge)
+        upright = height - self.rest_rule.height * par[self.nb] - self.upright_margin
+        c.add("final upright", upright, 0.0, np.inf, 1e-5)
         return c
 
     def value(self, q: ca.SX, qd: ca.SX) -> ca.SX:
