@@ -156,6 +156,12 @@ class PushConfig:
         if self.body is None:
             lip = catalogue.model(self.model).family == catalogue.LIP
             object.__setattr__(self, "body", "com" if lip else "trunk")
+        import mujoco
+
+        from bobgym.models import load_model
+
+        if mujoco.mj_name2id(load_model(self.model), mujoco.mjtObj.mjOBJ_BODY, self.body) < 0:
+            raise ValueError(f"unknown body {self.body!r} for the pulse on model {self.model!r}")
 
     @property
     def lean_joint(self) -> str:

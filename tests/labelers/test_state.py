@@ -83,6 +83,8 @@ def test_push_dataset_round_trip(tmp_path):
     assert again["points"] == summary["points"]
     with pytest.raises(ValueError, match="another protocol"):
         run_push(PushConfig("lip", duration=0.2, max_points=2), out=out)
+    with pytest.raises(ValueError, match="unknown body 'nose'"):
+        PushConfig("lip", body="nose")
 
 
 @pytest.fixture(scope="module")
