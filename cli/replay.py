@@ -17,8 +17,41 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     add_dataset_arguments(p, "replay")
     p.add_argument("--shrink", type=float, default=0.95, help="initial velocity scale (> 0)")
     p.add_argument("--video", type=Path, default=None, help="write a few replay GIFs here")
+    p.add_argument(
+        "--push",
+        type=Path,
+        default=None,
+        help="replay this push-protocol boundary instead (bobgym bob --protocol push) at 0.95 "
+        "and 1.05 J*",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
+
+
+def run_push(args: argparse.Namespace) -> int:
+    """``bobgym replay --push PATH``: the push-protocol boundary's recoveries in the env."""
+    from bobgym.cli import print_result
+    from bobgym.evaluation.push_replay import replay_boundary
+    from bobgym.labelers.push_boundary import load_push_boundary, load_push_trajectories
+
+    if not args.push.exists():
+        raise ValueError(f"{args.push}: no such push-protocol dataset")
+    boundary = load_push_boundary(args.push, args.model)
+    trajectories = load_push_trajectories(args.push, args.model)
+    res = replay_boundary(boundary, trajectories, workers=args.workers)
+    lines = [
+        f"Replay of the {args.model} push-protocol boundary {args.push}: {res['points']} points"
+    ]
+    for f in ("0.95", "1.05"):
+        r = res[f]
+        lines.append(f"  at {f} J*: {r['recovered']} recovered ({r['planned']} with a plan)")
+        lines += [
+            f"    x~ {o['x']:+.3f} dir {o['direction']:+d}: {o['reason']}"
+            for o in r["outcomes"]
+            if (o["reason"] is None) == (f == "1.05")
+        ]
+    print_result(res, args.json, "\n".join(lines))
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
@@ -26,6 +59,8 @@ def run(args: argparse.Namespace) -> int:
     from bobgym.evaluation.replay import check_shrink, replay_dataset
     from bobgym.labelers.bob import default_dataset, ensure_dataset
 
+    if args.push is not None:
+        return run_push(args)
     check_shrink(args.shrink)  # before a missing dataset is computed
     path = args.dataset or default_dataset(args.model)
     ensure_dataset(args.model, path, spacing=args.spacing, workers=args.workers)

@@ -34,3 +34,11 @@ def test_lip_boundary_is_refused(tmp_path):
     run_push(PushConfig("lip", max_points=1), out=out)
     with pytest.raises(ValueError, match="whole-body model"):
         PushReplayer(load_push_boundary(out, "lip"))
+
+
+def test_replay_command_refuses_a_missing_boundary(tmp_path, capsys):
+    from bobgym.cli import main
+
+    assert main(["replay", "--model", "flat", "--push", str(tmp_path / "none.parquet")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no such push-protocol dataset" in err
