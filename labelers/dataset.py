@@ -64,7 +64,8 @@ def parts_dir(out: Path) -> Path:
     return Path(str(out) + ".parts")
 
 
-def _atomic_write(table: pa.Table, path: Path) -> None:
+def atomic_write(table: pa.Table, path: Path) -> None:
+    """Write ``table`` to ``path`` through a temporary file and ``os.replace``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
     os.close(fd)
@@ -88,7 +89,7 @@ def write_part(out: Path, row: dict, traj: dict, schema: pa.Schema = ROW_SCHEMA)
     name = f"{m}_{direction}_{x:+.4f}_{y:.4f}.parquet"
     rows = pa.Table.from_pylist([row], schema=schema)
     trajs = pa.Table.from_pylist([traj], schema=TRAJ_SCHEMA)
-    _atomic_write(pa.concat_tables([_widen(rows, trajs)]), d / name)
+    atomic_write(pa.concat_tables([_widen(rows, trajs)]), d / name)
 
 
 def _widen(rows: pa.Table, trajs: pa.Table) -> pa.Table:
@@ -136,8 +137,8 @@ def merge_parts(
     rows, trajs = read_all(out, model, expected_hash, schema)
     rows.sort(key=lambda r: (r["direction"], r["x"]))
     table = pa.Table.from_pylist(rows, schema=schema)
-    _atomic_write(pa.Table.from_pylist(trajs, schema=TRAJ_SCHEMA), traj_path(out))
-    _atomic_write(table, out)
+    atomic_write(pa.Table.from_pylist(trajs, schema=TRAJ_SCHEMA), traj_path(out))
+    atomic_write(table, out)
     d = parts_dir(out)
     if d.exists():
         for f in d.glob("*.parquet"):

@@ -11,8 +11,6 @@ merged into ``<out>`` at the end, so a killed run resumes where it stopped (rows
 
 from __future__ import annotations
 
-import os
-import tempfile
 import time
 from functools import partial
 from pathlib import Path
@@ -74,7 +72,7 @@ def check_states(labeler: StateLabeler, rows: list[dict]) -> None:
     for r in rows:
         try:
             labeler.stance_state(np.asarray(r["qpos"]), np.asarray(r["qvel"]), r.get("mode"))
-            labeler._check_pulse(pulse_of(r, labeler.body))
+            labeler.check_pulse(pulse_of(r, labeler.body))
         except (ValueError, TypeError) as exc:
             raise ValueError(f"state {r['id']}: {exc}") from None
 
@@ -95,16 +93,8 @@ def _label(labeler: StateLabeler, out: str | None, row: dict) -> dict:
     }  # fmt: skip
     if out is not None:
         part = ds.parts_dir(Path(out)) / f"state_{row['id']}.parquet"
-        _write(pa.Table.from_pylist([result], schema=MARGIN_SCHEMA), part)
+        ds.atomic_write(pa.Table.from_pylist([result], schema=MARGIN_SCHEMA), part)
     return result
-
-
-def _write(table: pa.Table, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    os.close(fd)
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
 
 
 def _done(out: Path, model: str, profile: str) -> dict[int, dict]:
@@ -151,7 +141,7 @@ def label_states(
                           (model, profile), on_result=on_result)  # fmt: skip
     results = sorted(list(done.values()) + fresh, key=lambda r: r["id"])
     if out is not None:
-        _write(pa.Table.from_pylist(results, schema=MARGIN_SCHEMA), Path(out))
+        ds.atomic_write(pa.Table.from_pylist(results, schema=MARGIN_SCHEMA), Path(out))
         parts = ds.parts_dir(Path(out))
         for f in parts.glob("*.parquet") if parts.exists() else ():
             f.unlink()

@@ -186,7 +186,7 @@ def grid(cfg: PushConfig) -> list[tuple[float, float]]:
     return out
 
 
-def _row(cfg: PushConfig, x: float, lean: float, y: float, direction: str, res) -> dict:
+def _row(cfg: PushConfig, x: float, lean: float, y: float, direction: str, res, tr) -> dict:
     from bobgym.models import model_hash
 
     return {
@@ -196,13 +196,16 @@ def _row(cfg: PushConfig, x: float, lean: float, y: float, direction: str, res) 
         "profile": cfg.profile, "torque_model": cfg.torque_model, "status": res.status,
         "solve_s": float(res.solve_s), "iterations": int(res.iterations),
         "violation": float(res.violation), "worst_constraint": res.worst,
-        "n_intervals": None, "horizon": None, "mesh_power": None,
+        "n_intervals": int(tr.n), "horizon": float(tr.problem.horizon),
+        "mesh_power": float(tr.mesh_power),
         "model_hash": model_hash(cfg.model), "version": ds.package_version(),
     }  # fmt: skip
 
 
 def run_leg_chain(cfg: PushConfig, out: str | None, done: dict, job: tuple) -> list[dict]:
     """One direction's legs in this process (as the BoB's chains); each point a part file."""
+    import mujoco
+
     from bobgym.labelers.state import StateLabeler
     from bobgym.models.posture import stand
 
@@ -210,7 +213,7 @@ def run_leg_chain(cfg: PushConfig, out: str | None, done: dict, job: tuple) -> l
     sign = DIRECTION_SIGN[direction]
     lab = StateLabeler(cfg.model, cfg.profile, cfg.torque_model, cfg.body)
     tr = lab.transcription("impulse", cfg.duration)
-    data = __import__("mujoco").MjData(lab.mjmodel)
+    data = mujoco.MjData(lab.mjmodel)
     rows: list[dict] = []
     origin = None
     for i, leg in enumerate(legs):
@@ -225,9 +228,7 @@ def run_leg_chain(cfg: PushConfig, out: str | None, done: dict, job: tuple) -> l
                 warm = None if done[k]["status"] != "ok" else warm
             else:
                 res = lab.push_point(data.qpos.copy(), sign, cfg.duration, warm)
-                row = _row(cfg, x, lean, y, direction, res)
-                row.update(n_intervals=int(tr.n), horizon=float(tr.problem.horizon),
-                           mesh_power=float(tr.mesh_power))  # fmt: skip
+                row = _row(cfg, x, lean, y, direction, res, tr)
                 if out is not None:
                     traj = {f: row[f] for f in ("model", "x", "y", "direction")}
                     traj.update(nv=tr.problem.nv, w=res.w.tolist())

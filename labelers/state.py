@@ -218,7 +218,8 @@ class StateLabeler:
             self._transcriptions[key] = Transcription(problem, pulse=pulse, **self.options)
         return self._transcriptions[key]
 
-    def _check_pulse(self, pulse: Pulse | None) -> Pulse | None:
+    def check_pulse(self, pulse: Pulse | None) -> Pulse | None:
+        """The pulse a solve uses (None: none), or a one-line ValueError for this labeler."""
         if pulse is None or pulse.duration == 0:
             return None
         if pulse.body != self.body:
@@ -285,7 +286,7 @@ class StateLabeler:
         """A recovery to upright rest from the state (under ``pulse``), if the solver finds one
         (``status`` ok); ``value`` is 1 (the state's own velocity scale)."""
         r0, rd0 = self.stance_state(qpos, qvel, mode)
-        pulse = self._check_pulse(pulse)
+        pulse = self.check_pulse(pulse)
         tr = self.transcription("scale", pulse.duration if pulse else 0.0)
         f = pulse.force if pulse else 0.0
         return self._solve(tr, r0, rd0, 0.0, (1.0, 1.0), (f, f), w0)
@@ -299,7 +300,7 @@ class StateLabeler:
     ) -> Margin:
         """The state's margin along its velocity ray (module docstring)."""
         r0, rd0 = self.stance_state(qpos, qvel, mode)
-        pulse = self._check_pulse(pulse)
+        pulse = self.check_pulse(pulse)
         f = pulse.force if pulse else 0.0
         tr = self.transcription("scale", pulse.duration if pulse else 0.0)
         v_com = float(tr.com(np.append(r0, [1.0, f]), np.append(rd0, [0.0, 0.0]))[2])
