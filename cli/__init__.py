@@ -17,7 +17,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering unless the user 
 #: modules of this package that add sub-commands
 COMMANDS = (
     "demo", "blipm", "bob", "steps", "label", "indicators", "report", "train", "evaluate",
-    "replay",
+    "replay", "estimate",
 )  # fmt: skip
 
 

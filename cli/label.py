@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from bobgym import catalogue
+from bobgym.parallel import BACKENDS
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -19,7 +20,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", type=Path, default=None, help="Parquet margins (resumes if present)")
     p.add_argument("--profile", choices=("env", "paper"), default="env", help="contact profile")
-    p.add_argument("--workers", type=int, default=1, help="solver processes")
+    p.add_argument("--workers", type=int, default=1, help="solver processes (Ray actors)")
+    p.add_argument("--backend", choices=BACKENDS, default="local",
+                   help="local processes, or Ray (RAY_ADDRESS names a cluster)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -39,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     check_states(labeler, read_states(args.states))  # before the progress bar shows
     with tqdm(desc=f"label {args.model}", unit="state", disable=args.json) as bar:
         result = label_states(args.model, args.states, args.out, args.workers, args.profile,
-                              bar.update, labeler)  # fmt: skip
+                              bar.update, labeler, args.backend)  # fmt: skip
     f = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
     lines = [
         f"{result['states']} states of {args.model} (profile {result['profile']}): "

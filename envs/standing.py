@@ -98,6 +98,12 @@ _DOC = """
     ``torque_limits()``, ``home_com``,
     ``mass``, ``gravity``, ``obs_slices``.
 
+    ## Balance estimate
+    ``bobgym.envs.wrappers.BalanceEstimate(env)`` adds the learned estimator's
+    ``balance_class``, ``balance_margin`` (m/s) and ``balance_confidence`` to ``info`` at reset
+    and every step, and with ``terminate_on_falling=True`` ends an episode whose state it judges
+    falling (``docs/estimator.md``).
+
     ## Arguments
     ``xml_file``, ``frame_skip`` (5: 100 Hz control), ``torque_model``, ``reset_noise_scale``,
     ``healthy_reward``, ``com_position_weight``, ``com_velocity_weight``, ``posture_weight``,

@@ -2,11 +2,14 @@
 
 The states file is Parquet with one row per state: ``qpos`` and ``qvel`` (lists, the model's
 MuJoCo state), optionally ``mode`` (its contact mode), ``pulse_force`` (N) and
-``pulse_duration`` (s, what is left of a known pulse on the labeler's body) and ``id``. Every row
-is checked before anything is solved (a bad row is a one-line error naming it, nothing written).
-Each finished state is written atomically as a part file in ``<out>.parts/`` and the parts are
+``pulse_duration`` (s, what is left of a known pulse on the labeler's body), ``id`` and ``chain``.
+Rows of one ``chain`` (neighbouring states of a rollout, in file order) are one task: each solve
+warm-starts from the last state's (a cold solve takes 10-50 times longer). Every row is checked
+before anything is solved (a bad row is a one-line error naming it, nothing written). Each
+finished task's states are written atomically as part files in ``<out>.parts/`` and the parts are
 merged into ``<out>`` at the end, so a killed run resumes where it stopped (rows are keyed by
-``id``, the row index by default).
+``id``, the row index by default). Tasks run in local processes, or on Ray (``backend="ray"``,
+:func:`bobgym.parallel.map_tasks`).
 """
 
 from __future__ import annotations
@@ -77,24 +80,40 @@ def check_states(labeler: StateLabeler, rows: list[dict]) -> None:
             raise ValueError(f"state {r['id']}: {exc}") from None
 
 
-def _label(labeler: StateLabeler, out: str | None, row: dict) -> dict:
-    m = labeler.margin(
-        np.asarray(row["qpos"]), np.asarray(row["qvel"]), pulse_of(row, labeler.body),
-        row.get("mode"),
-    )  # fmt: skip
+def _label_chain(labeler: StateLabeler, rows: list[dict]) -> list[dict]:
+    """The margin rows of one chain of states, each solve warm-started from the last."""
     from bobgym.models import model_hash
 
-    result = {
-        "id": int(row["id"]), "model": labeler.name, "s_min": m.s_min, "s_max": m.s_max,
-        "status_min": m.status_min, "status_max": m.status_max, "com_velocity": m.com_velocity,
-        "balanced": m.balanced, "margin": m.margin, "velocity_margin": m.velocity_margin,
-        "at_rest": m.at_rest, "solve_s": m.solve_s, "profile": labeler.profile_name,
-        "model_hash": model_hash(labeler.name), "version": ds.package_version(),
-    }  # fmt: skip
-    if out is not None:
-        part = ds.parts_dir(Path(out)) / f"state_{row['id']}.parquet"
-        ds.atomic_write(pa.Table.from_pylist([result], schema=MARGIN_SCHEMA), part)
-    return result
+    out, warm = [], None
+    for row in rows:
+        m, warm = labeler.ray(
+            np.asarray(row["qpos"]), np.asarray(row["qvel"]), pulse_of(row, labeler.body),
+            row.get("mode"), warm,
+        )  # fmt: skip
+        out.append({
+            "id": int(row["id"]), "model": labeler.name, "s_min": m.s_min, "s_max": m.s_max,
+            "status_min": m.status_min, "status_max": m.status_max,
+            "com_velocity": m.com_velocity, "balanced": m.balanced, "margin": m.margin,
+            "velocity_margin": m.velocity_margin, "at_rest": m.at_rest, "solve_s": m.solve_s,
+            "profile": labeler.profile_name, "model_hash": model_hash(labeler.name),
+            "version": ds.package_version(),
+        })  # fmt: skip
+    return out
+
+
+def _write_parts(out: Path, results: list[dict]) -> None:
+    for r in results:
+        part = ds.parts_dir(out) / f"state_{r['id']}.parquet"
+        ds.atomic_write(pa.Table.from_pylist([r], schema=MARGIN_SCHEMA), part)
+
+
+def chains_of(rows: list[dict]) -> list[list[dict]]:
+    """The rows grouped by ``chain`` (a row without one is its own), in file order."""
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault(("chain", r["chain"]) if r.get("chain") is not None else ("id", r["id"]),
+                          []).append(r)  # fmt: skip
+    return list(groups.values())
 
 
 def _done(out: Path, model: str, profile: str) -> dict[int, dict]:
@@ -122,23 +141,31 @@ def label_states(
     profile: str = "env",
     progress=None,
     labeler: StateLabeler | None = None,
+    backend: str = "local",
 ) -> dict:
     """Label every state of ``states`` (module docstring); the CLI's JSON object (``labeler``:
-    one already built for ``model`` and ``profile``)."""
+    one already built for ``model`` and ``profile``; ``backend``: ``local`` processes or
+    ``ray``)."""
     check_workers(workers)
     t0 = time.perf_counter()
     labeler = labeler or StateLabeler(model, profile)
     rows = read_states(states)
     check_states(labeler, rows)
     done = _done(Path(out), model, labeler.profile_name) if out is not None else {}
-    todo = [r for r in rows if r["id"] not in done]
-    outs = str(out) if out is not None else None
-    on_result = (lambda _: progress(1)) if progress else None
-    if workers == 1:
-        fresh = map_tasks(partial(_label, labeler, outs), todo, on_result=on_result)
+    tasks = chains_of([r for r in rows if r["id"] not in done])
+
+    def finished(results: list[dict]) -> None:
+        if out is not None:
+            _write_parts(Path(out), results)
+        if progress:
+            progress(len(results))
+
+    if workers == 1 and backend == "local":
+        fresh = map_tasks(partial(_label_chain, labeler), tasks, on_result=finished)
     else:
-        fresh = map_tasks(partial(_worker_label, outs), todo, workers, StateLabeler,
-                          (model, profile), on_result=on_result)  # fmt: skip
+        fresh = map_tasks(_label_chain, tasks, workers, StateLabeler, (model, profile),
+                          on_result=finished, backend=backend)  # fmt: skip
+    fresh = [r for chain in fresh for r in chain]
     results = sorted(list(done.values()) + fresh, key=lambda r: r["id"])
     if out is not None:
         ds.atomic_write(pa.Table.from_pylist(results, schema=MARGIN_SCHEMA), Path(out))
@@ -155,7 +182,3 @@ def label_states(
         "median_solve_s": float(np.median([r["solve_s"] for r in fresh])) if fresh else None,
         "rows": results,
     }  # fmt: skip
-
-
-def _worker_label(out: str | None, labeler: StateLabeler, row: dict) -> dict:
-    return _label(labeler, out, row)

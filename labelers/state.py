@@ -38,7 +38,9 @@ from bobgym.models.strength import DEFAULT_TORQUE_MODEL
 
 STANCE_TOL = 5e-3  # m: the given foot may sit this far from where the stance law puts it
 STANCE_RATE_TOL = 0.05  # m/s: and move this fast against it (soft contacts creep)
-RANGE_TOL = 1e-3  # rad beyond a joint range still accepted (and clipped)
+# rad beyond a joint range still accepted (and clipped): MuJoCo's joint limits are soft, and a
+# joint pressed into its stop sits a few mrad past it (the flat baseline's knee: 2.8 mrad)
+RANGE_TOL = 0.01
 # An impulse optimum that fails the re-check between knots (the COP at a foot edge, mostly) is
 # polished: a recovery from POLISH times its impulse with the smoothness objective alone, whose
 # impulse is then J* (a lower bound by 1 %)
@@ -109,6 +111,14 @@ class Margin:
         """:attr:`margin` in COM-velocity units (m/s)."""
         m = self.margin
         return None if m is None else m * abs(self.com_velocity)
+
+
+@dataclass(frozen=True)
+class RayResults:
+    """The two solves of a ray margin (:meth:`StateLabeler.ray`)."""
+
+    lo: PointResult
+    hi: PointResult
 
 
 class StateLabeler:
@@ -297,8 +307,23 @@ class StateLabeler:
         qvel: np.ndarray,
         pulse: Pulse | None = None,
         mode: int | None = None,
+        warm: RayResults | None = None,
     ) -> Margin:
-        """The state's margin along its velocity ray (module docstring)."""
+        """The state's margin along its velocity ray (module docstring); ``warm``: the solves of a
+        neighbouring state (:meth:`ray`) to start from."""
+        return self.ray(qpos, qvel, pulse, mode, warm)[0]
+
+    def ray(
+        self,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        pulse: Pulse | None = None,
+        mode: int | None = None,
+        warm: RayResults | None = None,
+    ) -> tuple[Margin, RayResults | None]:
+        """:meth:`margin` and its two solves (None for a state at rest), which warm-start the
+        next state of a chain of neighbours (a rollout); a warm solve that fails other than
+        infeasible is solved again cold."""
         r0, rd0 = self.stance_state(qpos, qvel, mode)
         pulse = self.check_pulse(pulse)
         f = pulse.force if pulse else 0.0
@@ -307,18 +332,23 @@ class StateLabeler:
         if not np.any(rd0):
             res = self._solve(tr, r0, rd0, 0.0, (1.0, 1.0), (f, f), None)
             s = 1.0 if res.status == "ok" else None
-            return Margin(s, s, res.status, res.status, 0.0, True, res.solve_s)
+            return Margin(s, s, res.status, res.status, 0.0, True, res.solve_s), None
         free = (-np.inf, np.inf)
-        hi = self._solve(tr, r0, rd0, 1.0, free, (f, f), None)
-        warm = hi.w if hi.status == "ok" else None
-        lo = self._solve(
-            tr, r0, rd0, -1.0, free, (f, f), warm, hi.multipliers if warm is not None else None
-        )
-        if lo.status not in ("ok", "infeasible") and warm is not None:
-            lo = self._solve(tr, r0, rd0, -1.0, free, (f, f), None)
-        return Margin(
+
+        def solve(sign: float, start: PointResult | None) -> PointResult:
+            if start is None or start.status != "ok":
+                return self._solve(tr, r0, rd0, sign, free, (f, f), None)
+            res = self._solve(tr, r0, rd0, sign, free, (f, f), start.w, start.multipliers)
+            if res.status in ("ok", "infeasible"):
+                return res
+            return _spent(self._solve(tr, r0, rd0, sign, free, (f, f), None), res)
+
+        hi = solve(1.0, warm.hi if warm else None)
+        lo = solve(-1.0, warm.lo if warm and warm.lo.status == "ok" else hi)
+        margin = Margin(
             lo.value, hi.value, lo.status, hi.status, v_com, False, hi.solve_s + lo.solve_s
         )
+        return margin, RayResults(lo, hi)
 
     def push_point(
         self,

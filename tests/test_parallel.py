@@ -34,3 +34,21 @@ def _fail_on_zero(x: int) -> int:
 def test_a_failing_task_raises_in_the_caller():
     with pytest.raises(ValueError, match="task 0 failed"):
         map_tasks(_fail_on_zero, [1, 0, 2, 3], workers=2)
+
+
+def test_ray_backend_gives_the_local_results():
+    """The same call on a local Ray instance (2 actors, a state each): results in order."""
+    pytest.importorskip("ray")
+    import ray
+
+    try:
+        out = map_tasks(operator.add, range(12), 2, setup=int, setup_args=(100,), backend="ray")
+        assert out == [100 + k for k in range(12)]
+        assert map_tasks(abs, [-3, 2], 2, backend="ray") == [3, 2]
+    finally:
+        ray.shutdown()
+
+
+def test_unknown_backend():
+    with pytest.raises(ValueError, match="unknown backend 'dask'; choose local, ray"):
+        map_tasks(abs, [1], backend="dask")

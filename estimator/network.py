@@ -1,0 +1,210 @@
+"""The shipped estimator: an ensemble of small ReLU networks evaluated in plain numpy.
+
+Each member maps standardised features (:mod:`bobgym.estimator.features`) to a correction of the
+XCoM rule's estimate of the two ends of the state's velocity ray in COM-velocity units
+(:func:`~bobgym.estimator.features.xcom_ends`): ``d_lo`` (how much the COM x-velocity may fall, or
+reverse, and a recovery still exist) and ``d_hi`` (how much it may grow), so the ray margin is
+``[s_min, s_max] = [1 - d_lo / |v|, 1 + d_hi / |v|]`` and the velocity margin
+``min(d_lo, d_hi)`` (m/s; balanced iff positive). The ensemble's mean is the estimate; its
+spread, calibrated on held-out labels, the confidence ``p_balanced = sigmoid(m / sqrt((a s)^2 +
+b^2))``. An artifact is a ``weights.npz`` and a ``card.json`` (model, model hash, metrics,
+commands) in one directory; one for another model hash is refused.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from bobgym.estimator.features import FeatureLayout, features, xcom_ends
+from bobgym.models.contact_modes import FEASIBLE_MODES
+
+ARTIFACT_DIR = Path(__file__).resolve().parent.parent / "training" / "estimators"
+CLASSES = ("balanced", "steppable", "falling")
+CHUNK = 4096  # states per block of a batched estimate
+WEIGHTS = ("mean", "std", "w1", "b1", "w2", "b2", "w3", "b3", "scale", "calibration")
+
+
+def artifact_dir(model: str) -> Path:
+    """Where the shipped estimator of ``model`` lies (it may not exist)."""
+    return ARTIFACT_DIR / model
+
+
+class Estimator:
+    """A loaded estimator (module docstring)."""
+
+    def __init__(self, arrays: dict[str, np.ndarray], card: dict, layout: FeatureLayout):
+        missing = [k for k in WEIGHTS if k not in arrays]
+        if missing:
+            raise ValueError(f"estimator weights lack {', '.join(missing)}")
+        self.card, self.layout = card, layout
+        f32 = {k: np.asarray(arrays[k], dtype=np.float32) for k in WEIGHTS}
+        self.mean, self.std = f32["mean"], f32["std"]
+        self.w1, self.b1, self.w2, self.b2 = f32["w1"], f32["b1"], f32["w2"], f32["b2"]
+        self.w3, self.b3, self.scale = f32["w3"], f32["b3"], f32["scale"]
+        self.a, self.b = (float(c) for c in arrays["calibration"])
+        if self.w1.shape[1] != layout.size or self.mean.shape != (layout.size,):
+            raise ValueError(
+                f"estimator weights take {self.w1.shape[1]} features, the model gives {layout.size}"
+            )
+        # the standardisation folded into the first layer, and for a single state every member
+        # as one wide matrix per layer (block-diagonal past the first): a handful of products
+        w1 = self.w1 / self.std[None, :, None]
+        self.b1f = self.b1 - ((self.mean / self.std) @ self.w1)[:, None]
+        m, n_in, h = w1.shape
+        # single state: a constant unit carries each layer's bias (one product per layer)
+        w1_all = w1.transpose(1, 0, 2).reshape(n_in, m * h)
+        self.w1_wide, self.b1_wide = np.ascontiguousarray(w1_all), self.b1f.reshape(-1)
+        self.w1_one = _with_bias(w1_all, self.b1f.reshape(-1))
+        self.w2_one = _with_bias(_block_diagonal(self.w2), self.b2.reshape(-1))
+        self.w3_one = _with_bias(_block_diagonal(self.w3), self.b3.reshape(-1), last=True)
+        self._x = np.zeros(layout.size + 1, dtype=np.float32)
+        self._x[-1] = 1.0
+        self._h1 = np.empty(self.w1_one.shape[1], dtype=np.float32)
+        self._h2 = np.empty(self.w2_one.shape[1], dtype=np.float32)
+        self._out = np.empty(self.w3_one.shape[1], dtype=np.float32)
+
+    @classmethod
+    def load(cls, path_or_model: str | Path) -> Estimator:
+        """The estimator in a directory, or the shipped one of a model name; a one-line
+        ValueError for a missing or corrupt artifact, or one trained for another model hash."""
+        from bobgym import catalogue
+        from bobgym.models import load_model, model_hash
+
+        path = Path(path_or_model)
+        if not path.is_dir() and len(path.parts) == 1:  # a model name
+            catalogue.model(str(path_or_model))  # an unknown one is named as such
+            path = artifact_dir(str(path_or_model))
+        try:
+            card = json.loads((path / "card.json").read_text())
+            with np.load(path / "weights.npz") as z:
+                arrays = {k: z[k] for k in z.files}
+        except FileNotFoundError:
+            raise ValueError(
+                f"no estimator at {path} (train one: bobgym train-estimator --model M)"
+            ) from None
+        except (OSError, ValueError, KeyError) as exc:
+            raise ValueError(f"{path}: not a readable estimator ({exc})") from None
+        name = card.get("model")
+        if name not in catalogue.model_names():
+            raise ValueError(f"{path}: estimator of an unknown model {name!r}")
+        if card.get("model_hash") != model_hash(name):
+            raise ValueError(
+                f"{path}: estimator trained for model hash {card.get('model_hash')}, but "
+                f"{name} is now {model_hash(name)}: retrain it (bobgym train-estimator)"
+            )
+        return cls(arrays, card, FeatureLayout.from_model(load_model(name)))
+
+    @property
+    def model(self) -> str:
+        return self.card["model"]
+
+    def ends(self, x: np.ndarray) -> np.ndarray:
+        """Every member's ``(d_lo, d_hi)`` (m/s) for feature rows ``x``: ``(members, n, 2)``."""
+        x = np.asarray(x, dtype=np.float32)
+        m, _, h = self.w1.shape
+        first = x @ self.w1_wide + self.b1_wide  # every member's first layer: one product
+        np.maximum(first, 0.0, out=first)
+        hidden = first.reshape(len(x), m, h).transpose(1, 0, 2) @ self.w2
+        hidden += self.b2
+        np.maximum(hidden, 0.0, out=hidden)
+        return (hidden @ self.w3 + self.b3) * self.scale + xcom_ends(self.layout, x)
+
+    def summarise(self, ends: np.ndarray, com_vel_x: np.ndarray) -> dict[str, np.ndarray]:
+        """The estimate from the members' ends ``(members, ..., 2)`` (module docstring)."""
+        ends = ends.astype(float)
+        margins = ends.min(axis=-1)
+        mu, spread = margins.mean(axis=0), margins.std(axis=0)
+        d_lo, d_hi = ends[..., 0].mean(axis=0), ends[..., 1].mean(axis=0)
+        p = 0.5 + 0.5 * np.tanh(0.5 * mu / np.sqrt((self.a * spread) ** 2 + self.b**2))
+        speed = np.abs(np.asarray(com_vel_x, dtype=float))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s_min = np.where(speed > 1e-9, 1.0 - d_lo / speed, -np.inf)
+            s_max = np.where(speed > 1e-9, 1.0 + d_hi / speed, np.inf)
+        balanced = mu > 0
+        return {
+            "balance_class": np.where(balanced, "balanced", "falling"),
+            "margin": mu, "margin_spread": spread, "d_lo": d_lo, "d_hi": d_hi,
+            "s_min": s_min, "s_max": s_max, "p_balanced": p,
+            "confidence": np.where(balanced, p, 1.0 - p),
+        }  # fmt: skip
+
+    def estimate(self, qpos, qvel, com, com_vel, mode) -> dict[str, np.ndarray]:
+        """The estimate of a batch of states (arrays with a leading batch axis), in chunks of
+        ``CHUNK`` states (the members' hidden layers stay in cache)."""
+        qpos, qvel = np.atleast_2d(qpos), np.atleast_2d(qvel)
+        com, com_vel = np.atleast_2d(com), np.atleast_2d(com_vel)
+        mode = np.broadcast_to(np.asarray(mode), (len(qpos),))
+        out: dict[str, np.ndarray] = {}
+        for a in range(0, len(qpos), CHUNK):
+            c = slice(a, a + CHUNK)
+            x = features(self.layout, qpos[c], qvel[c], com[c], com_vel[c], mode[c])
+            part = self.summarise(self.ends(x), com_vel[c, 0])
+            for k, v in part.items():
+                out.setdefault(k, np.empty(len(qpos), dtype=v.dtype))[c] = v
+        return out
+
+    def estimate_one(self, qpos, qvel, com, com_vel, mode: int) -> dict:
+        """The estimate of one state as Python scalars (:meth:`estimate`'s keys but
+        ``margin_spread``): the single-state path, a few microseconds."""
+        lay, x = self.layout, self._x
+        nq, nv = lay.nq, lay.nv
+        x[:nq], x[nq : nq + nv] = qpos, qvel
+        cx, cz = float(com[0]), float(com[1])
+        vx, vz = float(com_vel[0]), float(com_vel[1])
+        omega = math.sqrt(lay.gravity / max(cz, 1e-3))
+        front, back = omega * (lay.toe - cx) - vx, vx - omega * (lay.heel - cx)
+        k = nq + nv
+        x[k : k + 6] = cx, cz, vx, vz, front, back
+        try:
+            x[k + 6 : -1] = 0.0
+            x[k + 6 + FEASIBLE_MODES.index(int(mode))] = 1.0
+        except ValueError:
+            raise ValueError(f"contact mode must be one of {FEASIBLE_MODES}") from None
+        if not math.isfinite(x.sum()):
+            raise ValueError("the state has non-finite values")
+        h1, h2, out = self._h1, self._h2, self._out
+        np.maximum(np.dot(x, self.w1_one, out=h1), 0.0, out=h1)
+        np.maximum(np.dot(h1, self.w2_one, out=h2), 0.0, out=h2)
+        out = np.dot(h2, self.w3_one, out=out).tolist()
+        scale = float(self.scale)
+        lo0, hi0 = (back, front) if vx >= 0 else (front, back)
+        lo = [lo0 + scale * v for v in out[0::2]]
+        hi = [hi0 + scale * v for v in out[1::2]]
+        margins = [min(a, b) for a, b in zip(lo, hi)]
+        n = len(margins)
+        mu = sum(margins) / n
+        spread = math.sqrt(sum((m - mu) ** 2 for m in margins) / n)
+        d_lo, d_hi = sum(lo) / n, sum(hi) / n
+        p = 0.5 + 0.5 * math.tanh(0.5 * mu / math.sqrt((self.a * spread) ** 2 + self.b**2))
+        speed = abs(vx)
+        return {
+            "balance_class": "balanced" if mu > 0 else "falling", "margin": mu,
+            "d_lo": d_lo, "d_hi": d_hi,
+            "s_min": 1.0 - d_lo / speed if speed > 1e-9 else -math.inf,
+            "s_max": 1.0 + d_hi / speed if speed > 1e-9 else math.inf,
+            "p_balanced": p, "confidence": p if mu > 0 else 1.0 - p,
+        }  # fmt: skip
+
+
+def _with_bias(w: np.ndarray, b: np.ndarray, last: bool = False) -> np.ndarray:
+    """``[[w, 0], [b, 1]]``: the product of ``[x, 1]`` is ``[x w + b, 1]`` (``last``: without the
+    constant unit)."""
+    r, c = w.shape
+    out = np.zeros((r + 1, c + (not last)), dtype=np.float32)
+    out[:r, :c], out[r, :c] = w, b
+    if not last:
+        out[r, c] = 1.0
+    return out
+
+
+def _block_diagonal(w: np.ndarray) -> np.ndarray:
+    """Members' matrices ``(m, r, c)`` as one block-diagonal ``(m r, m c)``."""
+    m, r, c = w.shape
+    out = np.zeros((m * r, m * c), dtype=w.dtype)
+    for i in range(m):
+        out[i * r : (i + 1) * r, i * c : (i + 1) * c] = w[i]
+    return out

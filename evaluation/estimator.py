@@ -1,0 +1,113 @@
+"""How good an estimator is, beside the predictors a user would otherwise take.
+
+On held-out samples (:mod:`bobgym.training.estimator_set`), each predictor gives a velocity
+margin (m/s, positive: predicted balanced):
+
+* ``estimator``: the learned one;
+* ``xcom``: the XCoM rule (Hof 2005) on the state's COM, ``min(omega (toe - x) - v,
+  v - omega (heel - x))``;
+* ``bob``: the COM-plane Boundary-of-Balance lookup, ``min(v - v_min(x), v_max(x) - v)`` with
+  the BoB interpolated at the state's COM x (falling outside its x-extent): what the posture
+  could do at best, not what this posture can do.
+
+Metrics (:func:`metrics`): the boundary error ``|predicted - labeled margin|`` (median, p95;
+where the label has a margin), the accuracy overall and within ``NEAR`` of the boundary, the
+unsafe rate (predicted balanced among states labeled falling) and, for the estimator, the
+expected calibration error of its confidence.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bobgym.estimator.features import FeatureLayout
+from bobgym.training.estimator_set import Samples
+
+NEAR = 0.05  # m/s: "near the boundary"
+ECE_BINS = 10
+PREDICTORS = ("estimator", "xcom", "bob")
+
+
+class BobLookup:
+    """The COM-plane BoB as a lookup: ``v_min(x)``, ``v_max(x)`` interpolated over the solved
+    points of a BoB dataset's rows (or of its table, :meth:`table`)."""
+
+    def __init__(self, x_min, v_min, x_max, v_max):
+        self.x_min, self.v_min = np.asarray(x_min, float), np.asarray(v_min, float)
+        self.x_max, self.v_max = np.asarray(x_max, float), np.asarray(v_max, float)
+        if not (len(self.x_min) and len(self.x_max)):
+            raise ValueError("a BoB lookup needs solved points in both directions")
+
+    @classmethod
+    def from_rows(cls, rows: list[dict]) -> BobLookup:
+        pts = {d: sorted((r["x"], r["value"]) for r in rows
+                         if r["direction"] == d and r["status"] == "ok")
+               for d in ("min", "max")}  # fmt: skip
+        (x0, v0), (x1, v1) = (zip(*pts[d]) if pts[d] else ((), ()) for d in ("min", "max"))
+        return cls(x0, v0, x1, v1)
+
+    @classmethod
+    def from_table(cls, table: dict) -> BobLookup:
+        return cls(table["x_min"], table["v_min"], table["x_max"], table["v_max"])
+
+    def table(self) -> dict:
+        return {k: getattr(self, k).tolist() for k in ("x_min", "v_min", "x_max", "v_max")}
+
+    def margin(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        lo = np.interp(x, self.x_min, self.v_min)
+        hi = np.interp(x, self.x_max, self.v_max)
+        inside = (x >= max(self.x_min[0], self.x_max[0])) & (x <= min(self.x_min[-1],
+                                                                      self.x_max[-1]))  # fmt: skip
+        return np.where(inside, np.minimum(v - lo, hi - v), -np.inf)
+
+
+def xcom_margin(layout: FeatureLayout, x: np.ndarray) -> np.ndarray:
+    """The XCoM rule's velocity margin from feature rows (its two columns)."""
+    k = layout.nq + layout.nv + 4
+    return np.minimum(x[:, k], x[:, k + 1])
+
+
+def ece(p_balanced: np.ndarray, balanced: np.ndarray) -> float:
+    """Expected calibration error of the predicted class's confidence, ``ECE_BINS`` bins."""
+    pred = p_balanced > 0.5
+    conf = np.where(pred, p_balanced, 1 - p_balanced)
+    right = pred == balanced
+    bins = np.minimum(((conf - 0.5) * 2 * ECE_BINS).astype(int), ECE_BINS - 1)
+    total = 0.0
+    for b in range(ECE_BINS):
+        sel = bins == b
+        if sel.any():
+            total += sel.mean() * abs(right[sel].mean() - conf[sel].mean())
+    return float(total)
+
+
+def metrics(pred: np.ndarray, s: Samples, p_balanced: np.ndarray | None = None) -> dict:
+    """The metrics (module docstring) of predicted margins ``pred`` on samples ``s``."""
+    label, balanced = s.margin, s.balanced.astype(bool)
+    has = ~np.isnan(label)
+    err = np.abs(pred[has] - label[has])  # infinite where a peer says "outside its range"
+    right = (pred > 0) == balanced
+    near = has & (np.abs(np.nan_to_num(label)) <= NEAR)
+    falls = ~balanced
+    out = {
+        "states": int(len(pred)),
+        "boundary_error_median": float(np.median(err)) if err.size else None,
+        "boundary_error_p95": float(np.percentile(err, 95)) if err.size else None,
+        "accuracy": float(right.mean()),
+        "near_states": int(near.sum()),
+        "accuracy_near": float(right[near].mean()) if near.any() else None,
+        "falling_states": int(falls.sum()),
+        "unsafe_rate": float((pred[falls] > 0).mean()) if falls.any() else None,
+    }
+    if p_balanced is not None:
+        out["ece"] = ece(p_balanced, balanced)
+    return out
+
+
+def compare(estimate: dict, s: Samples, layout: FeatureLayout, bob: BobLookup) -> dict:
+    """The metrics of every predictor on ``s`` (:data:`PREDICTORS`), side by side."""
+    return {
+        "estimator": metrics(estimate["margin"], s, estimate["p_balanced"]),
+        "xcom": metrics(xcom_margin(layout, s.x), s),
+        "bob": metrics(bob.margin(s.com_x, s.com_vx), s),
+    }

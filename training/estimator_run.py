@@ -1,0 +1,217 @@
+"""``bobgym train-estimator``: states, labels, samples, ensemble, calibration, metrics, artifact.
+
+Every stage keeps what it made in the work directory and skips it when it is there, so a killed
+run resumes where it stopped: the states files (one per split), the labels (the resumable margin
+datasets of :mod:`bobgym.labelers.margins`), the BoB of the COM-plane peer
+(``runs/<model>.parquet``), and the ensemble's members. The artifact directory gets
+``weights.npz``, ``card.json``, ``MODEL_CARD.md`` and ``heldout.parquet`` (the held-out
+samples, so that ``bobgym estimate --evaluate`` recomputes the card's metrics).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from bobgym import catalogue
+from bobgym.estimator.features import FeatureLayout
+from bobgym.estimator.network import Estimator
+from bobgym.evaluation.estimator import BobLookup, compare
+from bobgym.training.estimator import TrainConfig, calibrate, train
+from bobgym.training.estimator_set import Samples, read_rays, samples
+
+SPLITS = ("train", "test", "shift")
+VALIDATION = 0.15  # fraction of the training chains held out for the calibration
+HELDOUT_COLUMNS = ("x", "ends", "balanced", "ray", "visited", "com_x", "com_vx", "source")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One estimator run: the model, how many episodes per split and agent, the labeling's
+    workers and backend, the ensemble's configuration and where things go."""
+
+    model: str
+    episodes: tuple[int, int, int] = (5, 2, 2)
+    workers: int = 1
+    backend: str = "local"
+    work: Path | None = None
+    out: Path | None = None
+    train: TrainConfig = field(default_factory=TrainConfig)
+
+    def __post_init__(self):
+        catalogue.model(self.model)
+        if self.model not in catalogue.model_names(bob=True):
+            raise ValueError(f"model {self.model!r} has no BoB ground truth to learn")
+        if len(self.episodes) != 3 or min(self.episodes) < 1:
+            raise ValueError(f"episodes need 3 counts >= 1 (train, test, shift), got "
+                             f"{self.episodes}")  # fmt: skip
+
+    @property
+    def work_dir(self) -> Path:
+        return Path(self.work or Path("runs") / "estimator" / self.model)
+
+    @property
+    def out_dir(self) -> Path:
+        return Path(self.out or self.work_dir / "artifact")
+
+
+def _stage_states(cfg: RunConfig, env_id: str, log) -> dict:
+    from bobgym.training.estimator_data import collect, write_states
+
+    counts = {}
+    for split, n in zip(SPLITS, cfg.episodes):
+        path = cfg.work_dir / f"states_{split}.parquet"
+        if not path.exists():
+            rows, counts[split] = collect(env_id, split, n)
+            write_states(path, rows)
+            log(f"states {split}: {counts[split]}")
+        else:
+            counts[split] = {"states": pq.read_metadata(path).num_rows, "resumed": True}
+    return counts
+
+
+def _stage_labels(cfg: RunConfig, log) -> dict:
+    from tqdm import tqdm
+
+    from bobgym.labelers.margins import label_states
+
+    out = {}
+    for split in SPLITS:
+        states = cfg.work_dir / f"states_{split}.parquet"
+        labels = cfg.work_dir / f"labels_{split}.parquet"
+        n = pq.read_metadata(states).num_rows
+        with tqdm(total=n, desc=f"label {split}", unit="state", disable=log is _quiet) as bar:
+            res = label_states(cfg.model, states, labels, cfg.workers, progress=bar.update,
+                               backend=cfg.backend)  # fmt: skip
+        out[split] = {k: res[k] for k in ("states", "balanced", "not_balanced", "unknown",
+                                          "median_solve_s", "wall_s")}  # fmt: skip
+    return out
+
+
+def _quiet(_msg: str) -> None:
+    pass
+
+
+def _split_chains(rays: list[dict], seed: int) -> np.ndarray:
+    """A validation mask over the rays, by whole chains (neighbours never straddle it)."""
+    chains = np.array([r.get("chain", r["id"]) for r in rays])
+    unique = np.unique(chains)
+    rng = np.random.default_rng(seed)
+    val = rng.choice(unique, max(1, int(VALIDATION * len(unique))), replace=False)
+    return np.isin(chains, val)
+
+
+def write_heldout(path: Path, parts: dict[str, Samples]) -> None:
+    tables = []
+    for split, s in parts.items():
+        cols = {c: getattr(s, c) for c in HELDOUT_COLUMNS}
+        cols["x"], cols["ends"] = list(cols["x"]), list(cols["ends"])
+        cols["source"] = cols["source"].astype(str)
+        tables.append(pa.table({**cols, "split": [split] * len(s.x)}))
+    pq.write_table(pa.concat_tables(tables), path)
+
+
+def read_heldout(path: Path) -> dict[str, Samples]:
+    """The held-out samples of an artifact, per split."""
+    try:
+        t = pq.read_table(path).to_pydict()
+    except (OSError, pa.ArrowInvalid) as exc:
+        raise ValueError(f"{path}: not a readable held-out set ({exc})") from None
+    split = np.array(t["split"])
+    out = {}
+    for name in np.unique(split):
+        sel = split == name
+        cols = {c: np.asarray(t[c], dtype=object if c == "source" else None)[sel]
+                for c in HELDOUT_COLUMNS}  # fmt: skip
+        cols["x"] = np.stack(cols["x"]).astype(float)
+        cols["ends"] = np.stack(cols["ends"]).astype(float)
+        out[str(name)] = Samples(**cols)
+    return out
+
+
+def evaluate_artifact(est: Estimator, heldout: dict[str, Samples]) -> dict:
+    """The card's metrics: every predictor on each held-out split, on the visited states
+    (``s = 1``) and on every sample (the near-boundary ones included)."""
+    bob = BobLookup.from_table(est.card["bob_lookup"])
+    out = {}
+    for split, s in heldout.items():
+        for subset, sel in (("visited", s.visited), ("all", np.ones(len(s.x), bool))):
+            part = s.take(sel)
+            estimate = est.summarise(est.ends(part.x), part.com_vx)
+            out[f"{split}_{subset}"] = compare(estimate, part, est.layout, bob)
+    return out
+
+
+def run(cfg: RunConfig, log=print) -> dict:
+    """The whole run (module docstring); the card's JSON object."""
+    from bobgym.labelers.bob import default_dataset, ensure_dataset
+    from bobgym.labelers.dataset import package_version
+    from bobgym.models import load_model, model_hash
+
+    t0 = time.perf_counter()
+    cfg.work_dir.mkdir(parents=True, exist_ok=True)
+    env_id = catalogue.benchmark_env(cfg.model)
+    states = _stage_states(cfg, env_id, log)
+    labels = _stage_labels(cfg, log)
+    bob = BobLookup.from_rows(ensure_dataset(cfg.model, default_dataset(cfg.model),
+                                             workers=cfg.workers))  # fmt: skip
+    mj = load_model(cfg.model)
+    layout = FeatureLayout.from_model(mj)
+    sets, rays_counts = {}, {}
+    for k, split in enumerate(SPLITS):
+        rays, rays_counts[split] = read_rays(
+            cfg.work_dir / f"states_{split}.parquet", cfg.work_dir / f"labels_{split}.parquet"
+        )
+        if split == "train":
+            val = _split_chains(rays, cfg.train.seed)
+            sets["train"] = samples(mj, layout, [r for r, v in zip(rays, val) if not v], k)
+            sets["validation"] = samples(mj, layout, [r for r, v in zip(rays, val) if v], 7)
+        else:
+            sets[split] = samples(mj, layout, rays, k)
+    log(f"samples: {', '.join(f'{k} {len(v.x)}' for k, v in sets.items())}")
+    weights = train(sets["train"], layout, cfg.train, cfg.work_dir)
+    card = {
+        "model": cfg.model, "model_hash": model_hash(cfg.model), "version": package_version(),
+        "env": env_id, "features": layout.names(), "train_config": asdict(cfg.train),
+        "episodes": list(cfg.episodes), "states": states, "labels": labels,
+        "rays": rays_counts, "samples": {k: len(v.x) for k, v in sets.items()},
+        "bob_lookup": bob.table(),
+    }  # fmt: skip
+    est = Estimator({**weights, "calibration": np.array([1.0, 0.02])}, card, layout)
+    val = sets["validation"]
+    e = est.summarise(est.ends(val.x), val.com_vx)
+    a, b = calibrate(e["margin"], e["margin_spread"], val.balanced)
+    weights["calibration"] = np.array([a, b])
+    est = Estimator(weights, card, layout)
+    heldout = {k: sets[k] for k in ("test", "shift")}
+    card["calibration"] = [a, b]
+    card["metrics"] = evaluate_artifact(est, heldout)
+    card["train_wall_s"] = time.perf_counter() - t0
+    card["command"] = command_of(cfg)
+    export(cfg.out_dir, weights, card, heldout)
+    return card
+
+
+def command_of(cfg: RunConfig) -> str:
+    t = cfg.train
+    return (f"bobgym train-estimator --model {cfg.model} --episodes "
+            f"{','.join(map(str, cfg.episodes))} --members {t.members} --hidden {t.hidden} "
+            f"--epochs {t.epochs} --workers {cfg.workers} --work {cfg.work_dir} --out "
+            f"{cfg.out_dir}")  # fmt: skip
+
+
+def export(out: Path, weights: dict, card: dict, heldout: dict[str, Samples]) -> None:
+    """Write the artifact (module docstring)."""
+    from bobgym.training.estimator_card import model_card
+
+    out.mkdir(parents=True, exist_ok=True)
+    np.savez(out / "weights.npz", **weights)
+    (out / "card.json").write_text(json.dumps(card, indent=1) + "\n")
+    (out / "MODEL_CARD.md").write_text(model_card(card))
+    write_heldout(out / "heldout.parquet", heldout)
