@@ -60,9 +60,11 @@ class Estimator:
         self.w1_wide, self.b1_wide = np.ascontiguousarray(w1_all), self.b1f.reshape(-1)
         self.w1_one = _with_bias(w1_all, self.b1f.reshape(-1))
         self.w2_one = _with_bias(_block_diagonal(self.w2), self.b2.reshape(-1))
-        self.w3_one = _with_bias(_block_diagonal(self.w3), self.b3.reshape(-1), last=True)
-        self._x = np.zeros(layout.size + 1, dtype=np.float32)
-        self._x[-1] = 1.0
+        self.w3_one = self.scale * _with_bias(
+            _block_diagonal(self.w3), self.b3.reshape(-1), last=True
+        )
+        # the mode one-hot and the constant unit, per feasible mode
+        self._onehot = {m: [float(m == n) for n in FEASIBLE_MODES] + [1.0] for m in FEASIBLE_MODES}
         self._h1 = np.empty(self.w1_one.shape[1], dtype=np.float32)
         self._h2 = np.empty(self.w2_one.shape[1], dtype=np.float32)
         self._out = np.empty(self.w3_one.shape[1], dtype=np.float32)
@@ -150,30 +152,28 @@ class Estimator:
     def estimate_one(self, qpos, qvel, com, com_vel, mode: int) -> dict:
         """The estimate of one state as Python scalars (:meth:`estimate`'s keys but
         ``margin_spread``): the single-state path, a few microseconds."""
-        lay, x = self.layout, self._x
-        nq, nv = lay.nq, lay.nv
-        x[:nq], x[nq : nq + nv] = qpos, qvel
+        lay = self.layout
         cx, cz = float(com[0]), float(com[1])
         vx, vz = float(com_vel[0]), float(com_vel[1])
         omega = math.sqrt(lay.gravity / max(cz, 1e-3))
         front, back = omega * (lay.toe - cx) - vx, vx - omega * (lay.heel - cx)
-        k = nq + nv
-        x[k : k + 6] = cx, cz, vx, vz, front, back
-        try:
-            x[k + 6 : -1] = 0.0
-            x[k + 6 + FEASIBLE_MODES.index(int(mode))] = 1.0
-        except ValueError:
-            raise ValueError(f"contact mode must be one of {FEASIBLE_MODES}") from None
-        if not math.isfinite(x.sum()):
+        onehot = self._onehot.get(mode)
+        if onehot is None:
+            raise ValueError(f"contact mode must be one of {FEASIBLE_MODES}")
+        values = [*np.asarray(qpos, dtype=float).tolist(), *np.asarray(qvel, dtype=float).tolist(),
+                  cx, cz, vx, vz, front, back, *onehot]  # fmt: skip
+        if len(values) != lay.size + 1:
+            raise ValueError(f"a state needs qpos of {lay.nq} and qvel of {lay.nv} values")
+        if not math.isfinite(sum(values)):
             raise ValueError("the state has non-finite values")
         h1, h2, out = self._h1, self._h2, self._out
+        x = np.array(values, dtype=np.float32)
         np.maximum(np.dot(x, self.w1_one, out=h1), 0.0, out=h1)
         np.maximum(np.dot(h1, self.w2_one, out=h2), 0.0, out=h2)
-        out = np.dot(h2, self.w3_one, out=out).tolist()
-        scale = float(self.scale)
+        out = np.dot(h2, self.w3_one, out=out).tolist()  # scaled to m/s
         lo0, hi0 = (back, front) if vx >= 0 else (front, back)
-        lo = [lo0 + scale * v for v in out[0::2]]
-        hi = [hi0 + scale * v for v in out[1::2]]
+        lo = [lo0 + v for v in out[0::2]]
+        hi = [hi0 + v for v in out[1::2]]
         margins = [min(a, b) for a, b in zip(lo, hi)]
         n = len(margins)
         mu = sum(margins) / n

@@ -150,7 +150,6 @@ def evaluate_artifact(est: Estimator, heldout: dict[str, Samples]) -> dict:
 
 def run(cfg: RunConfig, log=print) -> dict:
     """The whole run (module docstring); the card's JSON object."""
-    from bobgym.labelers.bob import default_dataset, ensure_dataset
     from bobgym.labelers.dataset import package_version
     from bobgym.models import load_model, model_hash
 
@@ -159,8 +158,7 @@ def run(cfg: RunConfig, log=print) -> dict:
     env_id = catalogue.benchmark_env(cfg.model)
     states = _stage_states(cfg, env_id, log)
     labels = _stage_labels(cfg, log)
-    bob = BobLookup.from_rows(ensure_dataset(cfg.model, default_dataset(cfg.model),
-                                             workers=cfg.workers))  # fmt: skip
+    bob = BobLookup.from_rows(bob_rows(cfg.model, cfg.workers))
     mj = load_model(cfg.model)
     layout = FeatureLayout.from_model(mj)
     sets, rays_counts = {}, {}
@@ -196,6 +194,18 @@ def run(cfg: RunConfig, log=print) -> dict:
     card["command"] = command_of(cfg)
     export(cfg.out_dir, weights, card, heldout)
     return card
+
+
+def bob_rows(model: str, workers: int) -> list[dict]:
+    """The COM-plane BoB of the peer, under the labels' own (``env``) contact profile: the
+    whole-body one in ``runs/<model>.env.parquet`` (the report's default BoB has the paper's),
+    the LIP's (one rule) in ``runs/lip.parquet``; solved there first if absent."""
+    from bobgym.labelers.bob import DATA_DIR, default_dataset, ensure_dataset
+
+    if catalogue.model(model).family != catalogue.WHOLE_BODY:
+        return ensure_dataset(model, default_dataset(model), workers=workers)
+    path = Path(DATA_DIR) / f"{model}.env.parquet"
+    return ensure_dataset(model, path, workers=workers, options={"profile": "env"})
 
 
 def command_of(cfg: RunConfig) -> str:

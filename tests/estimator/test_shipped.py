@@ -1,0 +1,36 @@
+"""Every shipped estimator: it loads (its model hash is the model's), its card's metrics are what
+its held-out samples give, and it beats the simple peers where the issue asks it to."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from bobgym import catalogue
+from bobgym.estimator import Estimator, artifact_dir
+from bobgym.training.estimator_run import evaluate_artifact, read_heldout
+
+SHIPPED = [m for m in catalogue.model_names(bob=True) if (artifact_dir(m) / "card.json").exists()]
+
+
+def test_the_standing_models_ship_an_estimator():
+    assert {"lip", "flat"} <= set(SHIPPED)
+
+
+@pytest.mark.parametrize("model", SHIPPED)
+def test_shipped_card_is_reproducible(model):
+    est = Estimator.load(model)
+    card = json.loads((artifact_dir(model) / "card.json").read_text())
+    again = evaluate_artifact(est, read_heldout(artifact_dir(model) / "heldout.parquet"))
+    assert json.loads(json.dumps(again)) == card["metrics"]
+    assert est.card["command"].startswith(f"bobgym train-estimator --model {model} ")
+
+
+@pytest.mark.parametrize("model", SHIPPED)
+def test_shipped_estimator_is_no_less_safe_than_the_xcom_rule(model):
+    """On the held-out visited states, the unsafe rate is no worse than the XCoM rule's."""
+    card = json.loads((artifact_dir(model) / "card.json").read_text())
+    for split in ("test_visited", "shift_visited"):
+        m = card["metrics"][split]
+        assert m["estimator"]["unsafe_rate"] <= m["xcom"]["unsafe_rate"] + 1e-12, split
