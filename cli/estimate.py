@@ -35,6 +35,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default="5,2,2",
         help="episodes per agent for the train, test and shift splits (%(default)s)",
     )
+    t.add_argument(
+        "--chains",
+        default=None,
+        help="keep only these chains per split, e.g. 'train=0-7,10;shift=0,5'",
+    )
     t.add_argument("--members", type=int, default=5, help="ensemble size (%(default)s)")
     t.add_argument("--hidden", type=int, default=32, help="units per layer (%(default)s)")
     t.add_argument("--epochs", type=int, default=300, help="(%(default)s)")
@@ -127,7 +132,7 @@ def run_train(args: argparse.Namespace) -> int:
     from bobgym.cli import print_result
     from bobgym.training.estimator import TrainConfig
     from bobgym.training.estimator_card import metrics_table
-    from bobgym.training.estimator_run import RunConfig, run
+    from bobgym.training.estimator_run import RunConfig, parse_chains, run
 
     try:
         episodes = tuple(int(v) for v in args.episodes.split(","))
@@ -135,8 +140,9 @@ def run_train(args: argparse.Namespace) -> int:
         raise ValueError(f"--episodes needs 3 integers, got {args.episodes!r}") from None
     if args.members < 1 or args.hidden < 1 or args.epochs < 1:
         raise ValueError("--members, --hidden and --epochs must be >= 1")
+    chains = parse_chains(args.chains) if args.chains else None
     cfg = RunConfig(args.model, episodes, args.workers, args.backend, args.work, args.out,
-                    TrainConfig(args.members, args.hidden, args.epochs))  # fmt: skip
+                    TrainConfig(args.members, args.hidden, args.epochs), chains)  # fmt: skip
     card = run(cfg, log=(lambda _m: None) if args.json else print)
     human = f"estimator of {args.model} written to {cfg.out_dir}\n" + metrics_table(card["metrics"])
     print_result(_json_safe(card), args.json, human)

@@ -10,8 +10,9 @@ margin (m/s, positive: predicted balanced):
   the BoB interpolated at the state's COM x (falling outside its x-extent): what the posture
   could do at best, not what this posture can do.
 
-Metrics (:func:`metrics`): the boundary error ``|predicted - labeled margin|`` (median, p95;
-where the label has a margin), the accuracy overall and within ``NEAR`` of the boundary, the
+Metrics (:func:`metrics`): the boundary error ``|predicted - labeled margin|`` (median, p95, as
+values of the sample; where the label has a margin; infinite for the BoB lookup outside its
+x-extent), the accuracy overall and within ``NEAR`` of the boundary, the
 unsafe rate (predicted balanced among states labeled falling) and, for the estimator, the
 expected calibration error of its confidence.
 """
@@ -91,8 +92,8 @@ def metrics(pred: np.ndarray, s: Samples, p_balanced: np.ndarray | None = None) 
     falls = ~balanced
     out = {
         "states": int(len(pred)),
-        "boundary_error_median": float(np.median(err)) if err.size else None,
-        "boundary_error_p95": float(np.percentile(err, 95)) if err.size else None,
+        "boundary_error_median": _quantile(err, 0.5),
+        "boundary_error_p95": _quantile(err, 0.95),
         "accuracy": float(right.mean()),
         "near_states": int(near.sum()),
         "accuracy_near": float(right[near].mean()) if near.any() else None,
@@ -102,6 +103,11 @@ def metrics(pred: np.ndarray, s: Samples, p_balanced: np.ndarray | None = None) 
     if p_balanced is not None:
         out["ece"] = ece(p_balanced, balanced)
     return out
+
+
+def _quantile(values: np.ndarray, q: float) -> float | None:
+    """An empirical quantile (a value of the sample: infinite errors stay infinite)."""
+    return float(np.quantile(values, q, method="inverted_cdf")) if values.size else None
 
 
 def compare(estimate: dict, s: Samples, layout: FeatureLayout, bob: BobLookup) -> dict:

@@ -23,6 +23,9 @@ from bobgym.training.estimator_set import Samples
 TARGET_SCALE = 0.3  # m/s: the ends are learned in this unit
 CLASS_TEMPERATURE = 0.02  # m/s: the logistic class loss's margin unit
 HUBER = 0.05  # in TARGET_SCALE units
+# m, rad, m/s: a feature that barely moves in training (the foot's place, creeping a fraction of
+# a mm on the soft contact) is not blown up into noise by its standardisation
+STD_FLOOR = 0.01
 
 
 @dataclass(frozen=True)
@@ -79,7 +82,7 @@ def train(
 ) -> dict[str, np.ndarray]:
     """The ensemble's weights (``bobgym.estimator.network.WEIGHTS`` but the calibration), each
     member checkpointed in ``out/members`` (a member already there is reused if it was trained
-    with the same configuration)."""
+    with the same configuration on the same standardisation, i.e. the same samples)."""
     import torch
 
     torch.set_num_threads(1)
@@ -87,7 +90,7 @@ def train(
     members_dir.mkdir(parents=True, exist_ok=True)
     x = train_set.x
     mean, std = x.mean(axis=0), x.std(axis=0)
-    std = np.where(std > 1e-9, std, 1.0)
+    std = np.maximum(std, STD_FLOOR)
     rays = np.unique(train_set.ray)
     prior = xcom_ends(layout, x)
     layers = []
@@ -95,7 +98,8 @@ def train(
         path = members_dir / f"member_{k}.npz"
         if path.exists():
             with np.load(path, allow_pickle=False) as z:
-                if str(z["config"]) == repr(asdict(cfg)):
+                same = str(z["config"]) == repr(asdict(cfg)) and "mean" in z.files
+                if same and np.array_equal(z["mean"], mean) and np.array_equal(z["std"], std):
                     layers.append([(z[f"w{i}"], z[f"b{i}"]) for i in range(3)])
                     if progress:
                         progress(1)
@@ -106,7 +110,7 @@ def train(
         rows = np.repeat(np.arange(len(x)), counts[train_set.ray])
         member = _member(x[rows], train_set.ends[rows], prior[rows], cfg, cfg.seed + k, mean, std)
         tmp = path.with_suffix(".tmp.npz")
-        np.savez(tmp, config=repr(asdict(cfg)),
+        np.savez(tmp, config=repr(asdict(cfg)), mean=mean, std=std,
                  **{f"w{i}": w for i, (w, _) in enumerate(member)},
                  **{f"b{i}": b for i, (_, b) in enumerate(member)})  # fmt: skip
         tmp.replace(path)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 GOALS = "boundary error median <= 0.02 m/s and p95 <= 0.06 m/s, unsafe rate <= 1 %"
 COLUMNS = (
-    ("boundary_error_median", "error median (m/s)", "{:.4f}"),
-    ("boundary_error_p95", "error p95 (m/s)", "{:.4f}"),
+    ("boundary_error_median", "error median (m/s)", "{:.2g}"),
+    ("boundary_error_p95", "error p95 (m/s)", "{:.2g}"),
     ("accuracy", "accuracy", "{:.3f}"),
     ("accuracy_near", "accuracy near (+-0.05 m/s)", "{:.3f}"),
     ("unsafe_rate", "unsafe rate", "{:.3f}"),

@@ -43,6 +43,7 @@ class RunConfig:
     work: Path | None = None
     out: Path | None = None
     train: TrainConfig = field(default_factory=TrainConfig)
+    chains: dict[str, list[int]] | None = None  # per split, the chains kept (None: all)
 
     def __post_init__(self):
         catalogue.model(self.model)
@@ -69,10 +70,16 @@ def _stage_states(cfg: RunConfig, env_id: str, log) -> dict:
         path = cfg.work_dir / f"states_{split}.parquet"
         if not path.exists():
             rows, counts[split] = collect(env_id, split, n)
+            keep = (cfg.chains or {}).get(split)
+            if keep is not None:  # ids are kept: they key the labels
+                rows = [r for r in rows if r["chain"] in keep]
+                counts[split].update(states=len(rows), chains=sorted(keep))
             write_states(path, rows)
             log(f"states {split}: {counts[split]}")
         else:
-            counts[split] = {"states": pq.read_metadata(path).num_rows, "resumed": True}
+            chains = pq.read_table(path, columns=["chain"])["chain"].to_pylist()
+            counts[split] = {"states": len(chains), "chains": sorted(set(chains)),
+                             "resumed": True}  # fmt: skip
     return counts
 
 
@@ -191,6 +198,10 @@ def run(cfg: RunConfig, log=print) -> dict:
     card["calibration"] = [a, b]
     card["metrics"] = evaluate_artifact(est, heldout)
     card["train_wall_s"] = time.perf_counter() - t0
+    solves = np.concatenate([pq.read_table(cfg.work_dir / f"labels_{s}.parquet",
+                                           columns=["solve_s"])["solve_s"].to_numpy()
+                             for s in SPLITS])  # fmt: skip
+    card["label_cpu_s"], card["label_median_s"] = float(solves.sum()), float(np.median(solves))
     card["command"] = command_of(cfg)
     export(cfg.out_dir, weights, card, heldout)
     return card
@@ -210,10 +221,34 @@ def bob_rows(model: str, workers: int) -> list[dict]:
 
 def command_of(cfg: RunConfig) -> str:
     t = cfg.train
+    chains = ""
+    if cfg.chains:
+        chains = (
+            " --chains '"
+            + ";".join(f"{k}={','.join(map(str, v))}" for k, v in sorted(cfg.chains.items()))
+            + "'"
+        )
     return (f"bobgym train-estimator --model {cfg.model} --episodes "
-            f"{','.join(map(str, cfg.episodes))} --members {t.members} --hidden {t.hidden} "
-            f"--epochs {t.epochs} --workers {cfg.workers} --work {cfg.work_dir} --out "
+            f"{','.join(map(str, cfg.episodes))}{chains} --members {t.members} --hidden "
+            f"{t.hidden} --epochs {t.epochs} --workers {cfg.workers} --work {cfg.work_dir} --out "
             f"{cfg.out_dir}")  # fmt: skip
+
+
+def parse_chains(text: str) -> dict[str, list[int]]:
+    """``'train=0-7,10;shift=0,5'`` as ``{"train": [0, ..., 7, 10], "shift": [0, 5]}``."""
+    out: dict[str, list[int]] = {}
+    try:
+        for part in filter(None, text.split(";")):
+            split, _, ids = part.partition("=")
+            if split not in SPLITS:
+                raise ValueError(f"unknown split {split!r}")
+            out[split] = []
+            for item in ids.split(","):
+                lo, _, hi = item.partition("-")
+                out[split] += list(range(int(lo), int(hi or lo) + 1))
+    except ValueError as exc:
+        raise ValueError(f"--chains {text!r}: {exc} (e.g. 'train=0-7,10;shift=0,5')") from None
+    return out
 
 
 def export(out: Path, weights: dict, card: dict, heldout: dict[str, Samples]) -> None:

@@ -34,3 +34,21 @@ def test_shipped_estimator_is_no_less_safe_than_the_xcom_rule(model):
     for split in ("test_visited", "shift_visited"):
         m = card["metrics"][split]
         assert m["estimator"]["unsafe_rate"] <= m["xcom"]["unsafe_rate"] + 1e-12, split
+
+
+@pytest.mark.slow
+def test_the_shipped_lip_estimator_is_reproduced_from_scratch(tmp_path, monkeypatch):
+    """The shipped LIP card's command, from nothing, gives its metrics again (8 min here)."""
+    from bobgym.cli import main
+
+    card = json.loads((artifact_dir("lip") / "card.json").read_text())
+    argv = card["command"].split()[1:]
+    work, out = argv.index("--work") + 1, argv.index("--out") + 1
+    argv[work], argv[out] = str(tmp_path / "work"), str(tmp_path / "art")
+    monkeypatch.chdir(tmp_path)
+    assert main(argv + ["--json"]) == 0
+    again = json.loads((tmp_path / "art" / "card.json").read_text())["metrics"]
+    for split, by_predictor in card["metrics"].items():
+        for name, m in by_predictor.items():
+            for k, v in m.items():
+                assert again[split][name][k] == pytest.approx(v, abs=2e-3), (split, name, k)

@@ -22,7 +22,8 @@ def test_metrics_by_hand():
     s = _samples([0.3, 0.04, -0.02, -0.5, np.nan], balanced=[1, 1, 0, 0, 0])
     pred = np.array([0.28, -0.01, 0.01, -0.4, 0.2])
     m = metrics(pred, s)
-    assert m["boundary_error_median"] == pytest.approx(0.04)  # errors .02 .05 .03 .1
+    assert m["boundary_error_median"] == pytest.approx(0.03)  # errors .02 .05 .03 .1: a value
+    assert m["boundary_error_p95"] == pytest.approx(0.1)
     assert m["accuracy"] == pytest.approx(2 / 5)
     assert m["near_states"] == 2 and m["accuracy_near"] == 0.0
     assert m["falling_states"] == 3 and m["unsafe_rate"] == pytest.approx(2 / 3)
