@@ -8,7 +8,7 @@ of solves. A state ``(q, s u)``, ``s != 0``, has the same ray; its ends in COM-v
 * ``s < 0``: ``d_lo = (s_max - s) |v_u|``, ``d_hi = (s - s_min) |v_u|``,
 
 with ``v_u`` the COM x-velocity of ``u`` (``d_hi`` is the room to move faster the way the COM
-moves). Each ray gives the visited state (``s = 1``) and samples near both ends and across the
+moves). Each ray gives the visited state (``s = 1``), samples about it, near both ends and across the
 line (the near-boundary states that an estimator must get right, chosen on purpose). A ray whose
 ``s_max`` solve is infeasible falls at every ``s`` (class only, no margin); a ray with any other
 failure is unknown and left out (counted).
@@ -25,6 +25,7 @@ from bobgym.estimator.features import FeatureLayout, com_state, features
 
 NEAR_SD = 0.05  # m/s: spread of the samples about each end
 ACROSS = 0.2  # m/s: the uniform samples reach this far beyond the ends
+AROUND_SD = 0.2  # spread of the scales about the visited state's (1), as a fraction
 MIN_SCALE = 0.05  # |s| below it is a state (almost) at rest: no ray of its own
 
 
@@ -71,14 +72,16 @@ def read_rays(states_path, labels_path) -> tuple[list[dict], dict]:
 
 
 def ray_scales(ray: dict, v_u: float, rng: np.random.Generator, near: int, across: int):
-    """The scales s sampled on one ray: 1, ``near`` about each end, ``across`` uniform."""
+    """The scales s sampled on one ray: 1, ``near`` about each end, ``across`` uniform across
+    the line and ``near`` about the visited state's."""
     speed = max(abs(v_u), 1e-6)
     if ray["status_max"] == "infeasible":
-        return np.concatenate([[1.0], rng.uniform(-3.0, 3.0, 2 * near + across)])
+        return np.concatenate([[1.0], rng.uniform(-3.0, 3.0, 3 * near + across)])
     lo, hi = ray["s_min"], ray["s_max"]
     s = [np.ones(1), lo + rng.normal(0, NEAR_SD / speed, near),
          hi + rng.normal(0, NEAR_SD / speed, near),
-         rng.uniform(lo - ACROSS / speed, hi + ACROSS / speed, across)]  # fmt: skip
+         rng.uniform(lo - ACROSS / speed, hi + ACROSS / speed, across),
+         1.0 + rng.normal(0, AROUND_SD, near)]  # fmt: skip
     return np.concatenate(s)
 
 

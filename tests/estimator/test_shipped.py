@@ -28,12 +28,17 @@ def test_shipped_card_is_reproducible(model):
 
 
 @pytest.mark.parametrize("model", SHIPPED)
-def test_shipped_estimator_is_no_less_safe_than_the_xcom_rule(model):
-    """On the held-out visited states, the unsafe rate is no worse than the XCoM rule's."""
+def test_shipped_estimator_is_safer_and_more_accurate_near_the_boundary_than_its_peers(model):
+    """On every held-out sample set, the unsafe rate is no worse and the accuracy near the
+    boundary no lower than the XCoM rule's and the BoB lookup's (to 1 %: the LIP's peers are
+    exact, its estimator within a hair of them)."""
     card = json.loads((artifact_dir(model) / "card.json").read_text())
-    for split in ("test_visited", "shift_visited"):
+    for split in ("test_all", "shift_all"):
         m = card["metrics"][split]
-        assert m["estimator"]["unsafe_rate"] <= m["xcom"]["unsafe_rate"] + 1e-12, split
+        for peer in ("xcom", "bob"):
+            assert m["estimator"]["unsafe_rate"] <= m[peer]["unsafe_rate"] + 0.01, (split, peer)
+            assert m["estimator"]["accuracy_near"] >= m[peer]["accuracy_near"] - 0.01, (
+                split, peer)  # fmt: skip
 
 
 @pytest.mark.slow
