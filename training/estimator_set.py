@@ -9,9 +9,9 @@ of solves. A state ``(q, s u)``, ``s != 0``, has the same ray; its ends in COM-v
 
 with ``v_u`` the COM x-velocity of ``u`` (``d_hi`` is the room to move faster the way the COM
 moves). Each ray gives the visited state (``s = 1``), samples about it, near both ends and
-across the line (the near-boundary states that an estimator must get right, chosen on purpose). A ray whose
-``s_max`` solve is infeasible falls at every ``s`` (class only, no margin); a ray with any other
-failure is unknown and left out (counted).
+across the line (the near-boundary states that an estimator must get right, chosen on purpose).
+A ray whose ``s_max`` solve is infeasible falls at every ``s`` (class only, no margin); a ray
+with any other failure is unknown and left out (counted).
 """
 
 from __future__ import annotations
