@@ -27,7 +27,11 @@ def metrics_table(metrics: dict) -> str:
 
 def model_card(card: dict) -> str:
     """The card's Markdown text."""
+    from bobgym import catalogue
+
     t = card["train_config"]
+    lip = catalogue.model(card["model"]).family == catalogue.LIP
+    body = "the point mass (the LIP's one body)" if lip else "the thigh"
     return f"""# Balance estimator: `{card["model"]}`
 
 Predicts, for a whole-body state of `{card["env"]}` (qpos, qvel, COM, COM velocity, contact
@@ -46,8 +50,8 @@ both ends and across the line (`bobgym.training.estimator_set`).
 - states per split: {", ".join(f"{k} {v['states']}" for k, v in card["states"].items())}
 - labeled rays (unknown: a solver failure, left out): {card["rays"]}
 - samples: {card["samples"]}
-- `test`: the same push distribution on other seeds, never trained on; `shift`: pushes on the
-  thigh with pulses of 20-50 ms (random) and 50 or 200 ms (post-push).
+- `test`: the same push distribution on other seeds, never trained on; `shift`: pushes on
+  {body} with pulses of 20-50 ms (random) and 50 or 200 ms (post-push).
 
 ## Model
 An ensemble of {t["members"]} MLPs (2 x {t["hidden"]} ReLU), {t["epochs"]} epochs, bootstrap over
@@ -59,6 +63,8 @@ Goals: {GOALS}.
 
 {metrics_table(card["metrics"])}
 
-Reproduce: `{card["command"]}` ({card["train_wall_s"] / 60:.0f} min here, labels included when
-not resumed); re-check: `bobgym estimate --model {card["model"]} --evaluate --json`.
+Reproduce: `{card["command"]}`. The labels took {card["label_cpu_s"] / 3600:.2f} CPU-hours of
+solves (median {card["label_median_s"]:.1f} s per state, 2-core machine); the invocation that wrote
+this card took {card["train_wall_s"] / 60:.0f} min (stages already done are resumed). Re-check:
+`bobgym estimate --model {card["model"]} --evaluate --json`.
 """
