@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import os
 import sys
 
@@ -65,8 +66,19 @@ def add_dataset_arguments(p: argparse.ArgumentParser, use: str) -> None:
 
 
 def print_result(result: dict, as_json: bool, human: str) -> None:
-    """Print ``human`` text, or ``result`` as one JSON object with ``--json``."""
-    print(json.dumps(result) if as_json else human)
+    """Print ``human`` text, or ``result`` as one JSON object with ``--json`` (standard JSON:
+    a non-finite float is written as a string, ``"inf"``)."""
+    print(json.dumps(_finite(result)) if as_json else human)
+
+
+def _finite(value):
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value
 
 
 def main(argv: list[str] | None = None) -> int:

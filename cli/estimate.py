@@ -111,21 +111,8 @@ def run_estimate(args: argparse.Namespace) -> int:
              f"{s['margin']:+.3f} m/s, s in [{s['s_min']:.3f}, {s['s_max']:.3f}]"
              for i, s in enumerate(states)]  # fmt: skip
     result = {"model": est.model, "states": states}
-    print_result(_json_safe(result), args.json, "\n".join(lines))
+    print_result(result, args.json, "\n".join(lines))
     return 0
-
-
-def _json_safe(value):
-    """Non-finite floats as strings ("inf"), so the JSON is standard."""
-    import math
-
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    return value
 
 
 def run_train(args: argparse.Namespace) -> int:
@@ -143,7 +130,7 @@ def run_train(args: argparse.Namespace) -> int:
     chains = parse_chains(args.chains) if args.chains else None
     cfg = RunConfig(args.model, episodes, args.workers, args.backend, args.work, args.out,
                     TrainConfig(args.members, args.hidden, args.epochs), chains)  # fmt: skip
-    card = run(cfg, log=(lambda _m: None) if args.json else print)
+    card = run(cfg, quiet=args.json)
     human = f"estimator of {args.model} written to {cfg.out_dir}\n" + metrics_table(card["metrics"])
-    print_result(_json_safe(card), args.json, human)
+    print_result(card, args.json, human)
     return 0

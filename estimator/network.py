@@ -41,28 +41,25 @@ class Estimator:
         if missing:
             raise ValueError(f"estimator weights lack {', '.join(missing)}")
         self.card, self.layout = card, layout
-        f32 = {k: np.asarray(arrays[k], dtype=np.float32) for k in WEIGHTS}
-        self.mean, self.std = f32["mean"], f32["std"]
-        self.w1, self.b1, self.w2, self.b2 = f32["w1"], f32["b1"], f32["w2"], f32["b2"]
-        self.w3, self.b3, self.scale = f32["w3"], f32["b3"], f32["scale"]
+        w = {k: np.asarray(arrays[k], dtype=np.float32) for k in WEIGHTS}
         self.a, self.b = (float(c) for c in arrays["calibration"])
-        if self.w1.shape[1] != layout.size or self.mean.shape != (layout.size,):
+        self.members, n_in, self.hidden = w["w1"].shape
+        if n_in != layout.size or w["mean"].shape != (layout.size,):
             raise ValueError(
-                f"estimator weights take {self.w1.shape[1]} features, the model gives {layout.size}"
+                f"estimator weights take {n_in} features, the model gives {layout.size}"
             )
-        # the standardisation folded into the first layer, and for a single state every member
-        # as one wide matrix per layer (block-diagonal past the first): a handful of products
-        w1 = self.w1 / self.std[None, :, None]
-        self.b1f = self.b1 - ((self.mean / self.std) @ self.w1)[:, None]
-        m, n_in, h = w1.shape
-        # single state: a constant unit carries each layer's bias (one product per layer)
-        w1_all = w1.transpose(1, 0, 2).reshape(n_in, m * h)
-        self.w1_wide, self.b1_wide = np.ascontiguousarray(w1_all), self.b1f.reshape(-1)
-        self.w1_one = _with_bias(w1_all, self.b1f.reshape(-1))
+        # the standardisation folded into the first layer, every member's first layer as one
+        # wide matrix; the scale folded into the last
+        w1 = (w["w1"] / w["std"][None, :, None]).transpose(1, 0, 2).reshape(n_in, -1)
+        b1 = (w["b1"] - ((w["mean"] / w["std"]) @ w["w1"])[:, None]).reshape(-1)
+        self.w1, self.b1 = np.ascontiguousarray(w1), b1
+        self.w2, self.b2 = w["w2"], w["b2"]
+        self.w3, self.b3 = w["w3"] * w["scale"], w["b3"] * w["scale"]
+        # one state: the later layers block-diagonal, a constant unit carrying each bias (one
+        # product per layer)
+        self.w1_one = _with_bias(self.w1, self.b1)
         self.w2_one = _with_bias(_block_diagonal(self.w2), self.b2.reshape(-1))
-        self.w3_one = self.scale * _with_bias(
-            _block_diagonal(self.w3), self.b3.reshape(-1), last=True
-        )
+        self.w3_one = _with_bias(_block_diagonal(self.w3), self.b3.reshape(-1), last=True)
         # the mode one-hot and the constant unit, per feasible mode
         self._onehot = {m: [float(m == n) for n in FEASIBLE_MODES] + [1.0] for m in FEASIBLE_MODES}
         self._h1 = np.empty(self.w1_one.shape[1], dtype=np.float32)
@@ -107,13 +104,12 @@ class Estimator:
     def ends(self, x: np.ndarray) -> np.ndarray:
         """Every member's ``(d_lo, d_hi)`` (m/s) for feature rows ``x``: ``(members, n, 2)``."""
         x = np.asarray(x, dtype=np.float32)
-        m, _, h = self.w1.shape
-        first = x @ self.w1_wide + self.b1_wide  # every member's first layer: one product
+        first = x @ self.w1 + self.b1  # every member's first layer: one product
         np.maximum(first, 0.0, out=first)
-        hidden = first.reshape(len(x), m, h).transpose(1, 0, 2) @ self.w2
+        hidden = first.reshape(len(x), self.members, self.hidden).transpose(1, 0, 2) @ self.w2
         hidden += self.b2
         np.maximum(hidden, 0.0, out=hidden)
-        return (hidden @ self.w3 + self.b3) * self.scale + xcom_ends(self.layout, x)
+        return hidden @ self.w3 + self.b3 + xcom_ends(self.layout, x)
 
     def summarise(self, ends: np.ndarray, com_vel_x: np.ndarray) -> dict[str, np.ndarray]:
         """The estimate from the members' ends ``(members, ..., 2)`` (module docstring)."""

@@ -6,9 +6,9 @@ margin (m/s, positive: predicted balanced):
 * ``estimator``: the learned one;
 * ``xcom``: the XCoM rule (Hof 2005) on the state's COM, ``min(omega (toe - x) - v,
   v - omega (heel - x))``;
-* ``bob``: the COM-plane Boundary-of-Balance lookup, ``min(v - v_min(x), v_max(x) - v)`` with
-  the BoB interpolated at the state's COM x (falling outside its x-extent): what the posture
-  could do at best, not what this posture can do.
+* ``bob``: the COM-plane Boundary-of-Balance lookup (the benchmark's
+  :class:`~bobgym.evaluation.scoring.Region`), ``min(v - v_min(x), v_max(x) - v)`` at the
+  state's COM x: what the best posture could do, not what this posture can do.
 
 Metrics (:func:`metrics`): the boundary error ``|predicted - labeled margin|`` (median, p95, as
 values of the sample; where the label has a margin; infinite for the BoB lookup outside its
@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from bobgym.estimator.features import FeatureLayout
+from bobgym.evaluation.scoring import Region
 from bobgym.training.estimator_set import Samples
 
 NEAR = 0.05  # m/s: "near the boundary"
@@ -29,37 +30,15 @@ ECE_BINS = 10
 PREDICTORS = ("estimator", "xcom", "bob")
 
 
-class BobLookup:
-    """The COM-plane BoB as a lookup: ``v_min(x)``, ``v_max(x)`` interpolated over the solved
-    points of a BoB dataset's rows (or of its table, :meth:`table`)."""
+BOB_FIELDS = ("x", "y", "direction", "value", "status")  # what a BoB row keeps in a card
 
-    def __init__(self, x_min, v_min, x_max, v_max):
-        self.x_min, self.v_min = np.asarray(x_min, float), np.asarray(v_min, float)
-        self.x_max, self.v_max = np.asarray(x_max, float), np.asarray(v_max, float)
-        if not (len(self.x_min) and len(self.x_max)):
-            raise ValueError("a BoB lookup needs solved points in both directions")
 
-    @classmethod
-    def from_rows(cls, rows: list[dict]) -> BobLookup:
-        pts = {d: sorted((r["x"], r["value"]) for r in rows
-                         if r["direction"] == d and r["status"] == "ok")
-               for d in ("min", "max")}  # fmt: skip
-        (x0, v0), (x1, v1) = (zip(*pts[d]) if pts[d] else ((), ()) for d in ("min", "max"))
-        return cls(x0, v0, x1, v1)
-
-    @classmethod
-    def from_table(cls, table: dict) -> BobLookup:
-        return cls(table["x_min"], table["v_min"], table["x_max"], table["v_max"])
-
-    def table(self) -> dict:
-        return {k: getattr(self, k).tolist() for k in ("x_min", "v_min", "x_max", "v_max")}
-
-    def margin(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
-        lo = np.interp(x, self.x_min, self.v_min)
-        hi = np.interp(x, self.x_max, self.v_max)
-        inside = (x >= max(self.x_min[0], self.x_max[0])) & (x <= min(self.x_min[-1],
-                                                                      self.x_max[-1]))  # fmt: skip
-        return np.where(inside, np.minimum(v - lo, hi - v), -np.inf)
+def bob_margin(region: Region, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The BoB lookup's margins of COM states (:meth:`Region.label`): ``-inf`` where the BoB
+    says nothing (outside its x-extent, or where its sweep failed): the lookup cannot vouch
+    for those states."""
+    margins = [region.label(float(a), float(b))[1] for a, b in zip(x, v)]
+    return np.array([-np.inf if m is None else m for m in margins])
 
 
 def xcom_margin(layout: FeatureLayout, x: np.ndarray) -> np.ndarray:
@@ -110,10 +89,10 @@ def _quantile(values: np.ndarray, q: float) -> float | None:
     return float(np.quantile(values, q, method="inverted_cdf")) if values.size else None
 
 
-def compare(estimate: dict, s: Samples, layout: FeatureLayout, bob: BobLookup) -> dict:
+def compare(estimate: dict, s: Samples, layout: FeatureLayout, bob: Region) -> dict:
     """The metrics of every predictor on ``s`` (:data:`PREDICTORS`), side by side."""
     return {
         "estimator": metrics(estimate["margin"], s, estimate["p_balanced"]),
         "xcom": metrics(xcom_margin(layout, s.x), s),
-        "bob": metrics(bob.margin(s.com_x, s.com_vx), s),
+        "bob": metrics(bob_margin(bob, s.com_x, s.com_vx), s),
     }

@@ -472,7 +472,6 @@ def find_region(env_id: str, path: Path | None = None) -> Region | None:
 def load_region(env_id: str, path: Path | None = None) -> Region:
     """The BoB of ``env_id``'s model from ``path`` (default ``runs/<model>.parquet``)."""
     from bobgym.labelers import dataset as ds
-    from bobgym.labelers.analysis.indicators import Boundary
     from bobgym.labelers.bob import default_dataset
     from bobgym.models import model_hash
 
@@ -484,9 +483,19 @@ def load_region(env_id: str, path: Path | None = None) -> Region:
             "or pass --bob PATH"
         )
     rows = ds.load_dataset(path, model, model_hash(model)).to_pylist()
+    try:
+        return region_of_rows(rows)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def region_of_rows(rows: list[dict]) -> Region:
+    """The :class:`Region` of a BoB dataset's rows (one COM height)."""
+    from bobgym.labelers.analysis.indicators import Boundary
+
     heights = sorted({round(r["y"], 4) for r in rows})
     if len(heights) != 1:
-        raise ValueError(f"{path}: BoB rows at several COM heights {heights}; need one")
+        raise ValueError(f"BoB rows at several COM heights {heights}; need one")
     return Region.from_boundary(Boundary.from_rows(rows, heights[0]), closed_range(rows))
 
 

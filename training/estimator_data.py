@@ -25,8 +25,10 @@ from dataclasses import dataclass
 import gymnasium as gym
 import mujoco
 import numpy as np
+import pyarrow as pa
 
 from bobgym import catalogue
+from bobgym.labelers import dataset as ds
 from bobgym.labelers.state import StateLabeler
 from bobgym.training.agents import load_agent, pretrained_dir
 
@@ -158,13 +160,6 @@ def collect(
     return rows, {"env": env_id, "split": split, "states": len(rows), "refused": refused, **counts}
 
 
-STATES_SCHEMA_EXTRA = ("chain", "source", "split", "agent")
-
-
 def write_states(path, rows: list[dict]) -> None:
     """Write a states file (atomically: a killed collection leaves none)."""
-    import pyarrow as pa
-
-    from bobgym.labelers import dataset as ds
-
     ds.atomic_write(pa.Table.from_pylist(rows), path)

@@ -22,13 +22,14 @@ import pyarrow.parquet as pq
 from bobgym import catalogue
 from bobgym.estimator.features import FeatureLayout
 from bobgym.estimator.network import Estimator
-from bobgym.evaluation.estimator import BobLookup, compare
+from bobgym.evaluation.estimator import BOB_FIELDS, compare
+from bobgym.evaluation.scoring import region_of_rows
 from bobgym.training.estimator import TrainConfig, calibrate, train
 from bobgym.training.estimator_set import Samples, read_rays, samples
 
 SPLITS = ("train", "test", "shift")
 VALIDATION = 0.15  # fraction of the training chains held out for the calibration
-HELDOUT_COLUMNS = ("x", "ends", "balanced", "ray", "visited", "com_x", "com_vx", "source")
+HELDOUT_COLUMNS = tuple(Samples.__dataclass_fields__)
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ class RunConfig:
         return Path(self.out or self.work_dir / "artifact")
 
 
-def _stage_states(cfg: RunConfig, env_id: str, log) -> dict:
+def _stage_states(cfg: RunConfig, env_id: str, quiet: bool) -> dict:
     from bobgym.training.estimator_data import collect, write_states
 
     counts = {}
@@ -75,7 +76,8 @@ def _stage_states(cfg: RunConfig, env_id: str, log) -> dict:
                 rows = [r for r in rows if r["chain"] in keep]
                 counts[split].update(states=len(rows), chains=sorted(keep))
             write_states(path, rows)
-            log(f"states {split}: {counts[split]}")
+            if not quiet:
+                print(f"states {split}: {counts[split]}")
         else:
             chains = pq.read_table(path, columns=["chain"])["chain"].to_pylist()
             counts[split] = {"states": len(chains), "chains": sorted(set(chains)),
@@ -83,7 +85,7 @@ def _stage_states(cfg: RunConfig, env_id: str, log) -> dict:
     return counts
 
 
-def _stage_labels(cfg: RunConfig, log) -> dict:
+def _stage_labels(cfg: RunConfig, quiet: bool) -> dict:
     from tqdm import tqdm
 
     from bobgym.labelers.margins import label_states
@@ -93,16 +95,12 @@ def _stage_labels(cfg: RunConfig, log) -> dict:
         states = cfg.work_dir / f"states_{split}.parquet"
         labels = cfg.work_dir / f"labels_{split}.parquet"
         n = pq.read_metadata(states).num_rows
-        with tqdm(total=n, desc=f"label {split}", unit="state", disable=log is _quiet) as bar:
+        with tqdm(total=n, desc=f"label {split}", unit="state", disable=quiet) as bar:
             res = label_states(cfg.model, states, labels, cfg.workers, progress=bar.update,
                                backend=cfg.backend)  # fmt: skip
         out[split] = {k: res[k] for k in ("states", "balanced", "not_balanced", "unknown",
                                           "median_solve_s", "wall_s")}  # fmt: skip
     return out
-
-
-def _quiet(_msg: str) -> None:
-    pass
 
 
 def _split_chains(rays: list[dict], seed: int) -> np.ndarray:
@@ -145,7 +143,7 @@ def read_heldout(path: Path) -> dict[str, Samples]:
 def evaluate_artifact(est: Estimator, heldout: dict[str, Samples]) -> dict:
     """The card's metrics: every predictor on each held-out split, on the visited states
     (``s = 1``) and on every sample (the near-boundary ones included)."""
-    bob = BobLookup.from_table(est.card["bob_lookup"])
+    bob = region_of_rows(est.card["bob_rows"])
     out = {}
     for split, s in heldout.items():
         for subset, sel in (("visited", s.visited), ("all", np.ones(len(s.x), bool))):
@@ -155,17 +153,17 @@ def evaluate_artifact(est: Estimator, heldout: dict[str, Samples]) -> dict:
     return out
 
 
-def run(cfg: RunConfig, log=print) -> dict:
-    """The whole run (module docstring); the card's JSON object."""
+def run(cfg: RunConfig, quiet: bool = False) -> dict:
+    """The whole run (module docstring); the card's JSON object (``quiet``: no progress)."""
     from bobgym.labelers.dataset import package_version
     from bobgym.models import load_model, model_hash
 
     t0 = time.perf_counter()
     cfg.work_dir.mkdir(parents=True, exist_ok=True)
     env_id = catalogue.benchmark_env(cfg.model)
-    states = _stage_states(cfg, env_id, log)
-    labels = _stage_labels(cfg, log)
-    bob = BobLookup.from_rows(bob_rows(cfg.model, cfg.workers))
+    states = _stage_states(cfg, env_id, quiet)
+    labels = _stage_labels(cfg, quiet)
+    bob = [{k: r[k] for k in BOB_FIELDS} for r in bob_rows(cfg.model, cfg.workers)]
     mj = load_model(cfg.model)
     layout = FeatureLayout.from_model(mj)
     sets, rays_counts = {}, {}
@@ -179,14 +177,15 @@ def run(cfg: RunConfig, log=print) -> dict:
             sets["validation"] = samples(mj, layout, [r for r, v in zip(rays, val) if v], 7)
         else:
             sets[split] = samples(mj, layout, rays, k)
-    log(f"samples: {', '.join(f'{k} {len(v.x)}' for k, v in sets.items())}")
+    if not quiet:
+        print(f"samples: {', '.join(f'{k} {len(v.x)}' for k, v in sets.items())}")
     weights = train(sets["train"], layout, cfg.train, cfg.work_dir)
     card = {
         "model": cfg.model, "model_hash": model_hash(cfg.model), "version": package_version(),
         "env": env_id, "features": layout.names(), "train_config": asdict(cfg.train),
         "episodes": list(cfg.episodes), "states": states, "labels": labels,
         "rays": rays_counts, "samples": {k: len(v.x) for k, v in sets.items()},
-        "bob_lookup": bob.table(),
+        "bob_rows": bob,
     }  # fmt: skip
     est = Estimator({**weights, "calibration": np.array([1.0, 0.02])}, card, layout)
     val = sets["validation"]

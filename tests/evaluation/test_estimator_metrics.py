@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bobgym.evaluation.estimator import BobLookup, ece, metrics
+from bobgym.evaluation.estimator import bob_margin, ece, metrics
+from bobgym.evaluation.scoring import region_of_rows
 from bobgym.training.estimator_set import Samples
 
 
@@ -36,12 +37,13 @@ def test_ece_is_zero_when_confidence_matches_and_large_when_not():
     assert ece(np.full(1000, 0.99), np.zeros(1000, bool)) == pytest.approx(0.99)
 
 
-def test_bob_lookup_interpolates_and_falls_outside():
-    rows = [{"x": x, "direction": d, "value": v, "status": "ok"}
+def test_bob_lookup_interpolates_and_falls_where_it_says_nothing():
+    rows = [{"x": x, "y": 0.9, "direction": d, "value": v, "status": "ok"}
             for x, d, v in [(-0.1, "min", -0.2), (0.1, "min", -0.6), (-0.1, "max", 0.6),
                             (0.1, "max", 0.2), (0.3, "max", 0.0)]]  # fmt: skip
-    rows.append({"x": 0.2, "direction": "min", "value": None, "status": "failed_check"})
-    bob = BobLookup.from_rows(rows)
-    m = bob.margin(np.array([0.0, 0.0, 0.2]), np.array([0.1, -0.5, 0.0]))
-    assert m[:2] == pytest.approx([0.3, -0.1]) and m[2] == -np.inf
-    assert BobLookup.from_table(bob.table()).margin(np.zeros(1), np.zeros(1)) == [0.4]
+    rows.append({"x": 0.2, "y": 0.9, "direction": "min", "value": None, "status": "failed_check"})
+    rows.append({"x": 0.5, "y": 0.9, "direction": "max", "value": None, "status": "infeasible"})
+    m = bob_margin(region_of_rows(rows), np.array([0.0, 0.0, 0.2, 0.6]),
+                   np.array([0.1, -0.5, 0.0, 0.0]))  # fmt: skip
+    # inside; below v_min; v_min unknown at 0.2 (its solve failed); beyond the infeasible x~
+    assert m[:2] == pytest.approx([0.3, -0.1]) and m[2] == m[3] == -np.inf
