@@ -40,6 +40,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="keep only these chains per split, e.g. 'train=0-7,10;shift=0,5'",
     )
+    t.add_argument("--active", type=int, default=0,
+                   help="states an active-learning round adds (%(default)s: none)")  # fmt: skip
+    t.add_argument("--active-episodes", type=int, default=10,
+                   help="the round's pool: episodes per agent (%(default)s)")  # fmt: skip
+    t.add_argument("--max-solve-s", type=float, default=None,
+                   help="the labeler's CPU-time budget per solve, s (default: none)")  # fmt: skip
     t.add_argument("--members", type=int, default=5, help="ensemble size (%(default)s)")
     t.add_argument("--hidden", type=int, default=32, help="units per layer (%(default)s)")
     t.add_argument("--epochs", type=int, default=300, help="(%(default)s)")
@@ -129,7 +135,8 @@ def run_train(args: argparse.Namespace) -> int:
         raise ValueError("--members, --hidden and --epochs must be >= 1")
     chains = parse_chains(args.chains) if args.chains else None
     cfg = RunConfig(args.model, episodes, args.workers, args.backend, args.work, args.out,
-                    TrainConfig(args.members, args.hidden, args.epochs), chains)  # fmt: skip
+                    TrainConfig(args.members, args.hidden, args.epochs), chains, args.active,
+                    args.active_episodes, args.max_solve_s)  # fmt: skip
     card = run(cfg, quiet=args.json)
     human = f"estimator of {args.model} written to {cfg.out_dir}\n" + metrics_table(card["metrics"])
     print_result(card, args.json, human)

@@ -72,9 +72,11 @@ def features(
     com: np.ndarray,
     com_vel: np.ndarray,
     mode: np.ndarray | int,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The feature rows ``(..., layout.size)`` of states (module docstring); a one-line
-    ValueError for wrong sizes, non-finite values or a mode outside the feasible ones."""
+    """The feature rows ``(..., layout.size)`` of states (module docstring), written into
+    ``out`` if given; a one-line ValueError for wrong sizes, non-finite values or a mode outside
+    the feasible ones."""
     qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
     com, com_vel = np.asarray(com, dtype=float), np.asarray(com_vel, dtype=float)
     if qpos.shape[-1:] != (layout.nq,) or qvel.shape[-1:] != (layout.nv,):
@@ -89,7 +91,7 @@ def features(
     if not onehot.any(axis=-1).all():
         raise ValueError(f"contact mode must be one of {FEASIBLE_MODES}")
     out = np.concatenate(
-        [qpos, qvel, com, com_vel, xcom_margins(layout, com, com_vel), onehot], axis=-1
+        [qpos, qvel, com, com_vel, xcom_margins(layout, com, com_vel), onehot], axis=-1, out=out
     )
     if not np.isfinite(out).all():
         raise ValueError("the state has non-finite values")

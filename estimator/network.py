@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,9 @@ from bobgym.models.contact_modes import FEASIBLE_MODES
 
 ARTIFACT_DIR = Path(__file__).resolve().parent.parent / "training" / "estimators"
 CLASSES = ("balanced", "steppable", "falling")
-CHUNK = 4096  # states per block of a batched estimate
+CHUNK = 4096  # states per block of a batched estimate (its hidden layers stay in cache)
+THREADS = 2  # blocks evaluated at once
+SUMMARY = ("margin", "margin_spread", "d_lo", "d_hi", "s_min", "s_max", "p_balanced", "confidence")
 WEIGHTS = ("mean", "std", "w1", "b1", "w2", "b2", "w3", "b3", "scale", "calibration")
 
 
@@ -48,23 +51,28 @@ class Estimator:
             raise ValueError(
                 f"estimator weights take {n_in} features, the model gives {layout.size}"
             )
-        # the standardisation folded into the first layer, every member's first layer as one
-        # wide matrix; the scale folded into the last
+        # every member's first layer as one matrix, the standardisation folded in and a constant
+        # input unit carrying the biases: [x, 1] w1 = [h_1 .. h_M, 1]; the scale folded into the
+        # last layer
         w1 = (w["w1"] / w["std"][None, :, None]).transpose(1, 0, 2).reshape(n_in, -1)
         b1 = (w["b1"] - ((w["mean"] / w["std"]) @ w["w1"])[:, None]).reshape(-1)
-        self.w1, self.b1 = np.ascontiguousarray(w1), b1
+        self.w1 = _with_bias(w1, b1)
         self.w2, self.b2 = w["w2"], w["b2"]
         self.w3, self.b3 = w["w3"] * w["scale"], w["b3"] * w["scale"]
-        # one state: the later layers block-diagonal, a constant unit carrying each bias (one
-        # product per layer)
-        self.w1_one = _with_bias(self.w1, self.b1)
+        width = self.members * self.hidden
+        self._zeros1 = np.zeros((CHUNK, width + 1), dtype=np.float32)  # ReLU's other operand
+        self._zeros2 = np.zeros((self.members, CHUNK, self.hidden), dtype=np.float32)
+        # one state: the later layers block-diagonal too (one product per layer)
         self.w2_one = _with_bias(_block_diagonal(self.w2), self.b2.reshape(-1))
         self.w3_one = _with_bias(_block_diagonal(self.w3), self.b3.reshape(-1), last=True)
-        # the mode one-hot and the constant unit, per feasible mode
+        k = layout.nq + layout.nv
+        self._tail = slice(k, layout.size + 1)  # COM, XCoM margins, mode one-hot, constant
         self._onehot = {m: [float(m == n) for n in FEASIBLE_MODES] + [1.0] for m in FEASIBLE_MODES}
-        self._h1 = np.empty(self.w1_one.shape[1], dtype=np.float32)
-        self._h2 = np.empty(self.w2_one.shape[1], dtype=np.float32)
-        self._out = np.empty(self.w3_one.shape[1], dtype=np.float32)
+        self._x = np.empty(n_in + 1, dtype=np.float32)
+        self._h1 = np.empty(width + 1, dtype=np.float32)
+        self._h2 = np.empty(width + 1, dtype=np.float32)
+        self._out = np.empty(2 * self.members, dtype=np.float32)
+        self._z1 = np.zeros(width + 1, np.float32)
 
     @classmethod
     def load(cls, path_or_model: str | Path) -> Estimator:
@@ -101,27 +109,47 @@ class Estimator:
     def model(self) -> str:
         return self.card["model"]
 
+    def _forward(self, xa: np.ndarray) -> np.ndarray:
+        """Every member's learned correction ``(members, n, 2)`` for at most ``CHUNK`` rows
+        ``[x, 1]`` (float32): the first layer one product, the second one per member."""
+        n, h = len(xa), self.hidden
+        first = xa @ self.w1
+        np.maximum(first, self._zeros1[:n], out=first)  # an array operand: faster than 0.0
+        hidden = np.empty((self.members, n, h), dtype=np.float32)
+        for m in range(self.members):
+            np.matmul(first[:, m * h : (m + 1) * h], self.w2[m], out=hidden[m])
+        hidden += self.b2
+        np.maximum(hidden, self._zeros2[:, :n], out=hidden)
+        out = hidden @ self.w3
+        out += self.b3
+        return out
+
+    def _augmented(self, x: np.ndarray) -> np.ndarray:
+        xa = np.empty((len(x), self.layout.size + 1), dtype=np.float32)
+        xa[:, :-1], xa[:, -1] = x, 1.0
+        return xa
+
     def ends(self, x: np.ndarray) -> np.ndarray:
         """Every member's ``(d_lo, d_hi)`` (m/s) for feature rows ``x``: ``(members, n, 2)``."""
-        x = np.asarray(x, dtype=np.float32)
-        first = x @ self.w1 + self.b1  # every member's first layer: one product
-        np.maximum(first, 0.0, out=first)
-        hidden = first.reshape(len(x), self.members, self.hidden).transpose(1, 0, 2) @ self.w2
-        hidden += self.b2
-        np.maximum(hidden, 0.0, out=hidden)
-        return hidden @ self.w3 + self.b3 + xcom_ends(self.layout, x)
+        x = np.asarray(x)
+        out = np.empty((self.members, len(x), 2), dtype=np.float32)
+        for a in range(0, len(x), CHUNK):
+            xa = self._augmented(x[a : a + CHUNK])
+            out[:, a : a + CHUNK] = self._forward(xa) + xcom_ends(self.layout, xa)
+        return out
 
     def summarise(self, ends: np.ndarray, com_vel_x: np.ndarray) -> dict[str, np.ndarray]:
         """The estimate from the members' ends ``(members, ..., 2)`` (module docstring)."""
-        ends = ends.astype(float)
-        margins = ends.min(axis=-1)
+        lo, hi = ends[..., 0], ends[..., 1]
+        margins = np.minimum(lo, hi)
         mu, spread = margins.mean(axis=0), margins.std(axis=0)
-        d_lo, d_hi = ends[..., 0].mean(axis=0), ends[..., 1].mean(axis=0)
+        d_lo, d_hi = lo.mean(axis=0), hi.mean(axis=0)
         p = 0.5 + 0.5 * np.tanh(0.5 * mu / np.sqrt((self.a * spread) ** 2 + self.b**2))
-        speed = np.abs(np.asarray(com_vel_x, dtype=float))
+        speed = np.abs(np.asarray(com_vel_x, dtype=mu.dtype))
+        moving = speed > 1e-9
         with np.errstate(divide="ignore", invalid="ignore"):
-            s_min = np.where(speed > 1e-9, 1.0 - d_lo / speed, -np.inf)
-            s_max = np.where(speed > 1e-9, 1.0 + d_hi / speed, np.inf)
+            s_min = np.where(moving, 1.0 - d_lo / speed, -np.inf)
+            s_max = np.where(moving, 1.0 + d_hi / speed, np.inf)
         balanced = mu > 0
         return {
             "balance_class": np.where(balanced, "balanced", "falling"),
@@ -131,23 +159,36 @@ class Estimator:
         }  # fmt: skip
 
     def estimate(self, qpos, qvel, com, com_vel, mode) -> dict[str, np.ndarray]:
-        """The estimate of a batch of states (arrays with a leading batch axis), in chunks of
-        ``CHUNK`` states (the members' hidden layers stay in cache)."""
+        """The estimate of a batch of states (arrays with a leading batch axis; float32
+        results), in blocks of ``CHUNK`` states evaluated by ``THREADS`` threads (numpy releases
+        the interpreter lock in its loops and products)."""
         qpos, qvel = np.atleast_2d(qpos), np.atleast_2d(qvel)
         com, com_vel = np.atleast_2d(com), np.atleast_2d(com_vel)
-        mode = np.broadcast_to(np.asarray(mode), (len(qpos),))
-        out: dict[str, np.ndarray] = {}
-        for a in range(0, len(qpos), CHUNK):
+        n = len(qpos)
+        mode = np.broadcast_to(np.asarray(mode), (n,))
+        out = {k: np.empty(n, dtype=np.float32) for k in SUMMARY}
+        out["balance_class"] = np.empty(n, dtype="<U8")
+
+        def block(a: int) -> None:
             c = slice(a, a + CHUNK)
-            x = features(self.layout, qpos[c], qvel[c], com[c], com_vel[c], mode[c])
-            part = self.summarise(self.ends(x), com_vel[c, 0])
+            xa = np.empty((len(qpos[c]), self.layout.size + 1), dtype=np.float32)
+            xa[:, -1] = 1.0
+            features(self.layout, qpos[c], qvel[c], com[c], com_vel[c], mode[c], out=xa[:, :-1])
+            part = self.summarise(self._forward(xa) + xcom_ends(self.layout, xa), com_vel[c, 0])
             for k, v in part.items():
-                out.setdefault(k, np.empty(len(qpos), dtype=v.dtype))[c] = v
+                out[k][c] = v
+
+        starts = range(0, n, CHUNK)
+        if len(starts) > 1:
+            with ThreadPoolExecutor(THREADS) as pool:
+                list(pool.map(block, starts))  # list(): a block's error is raised here
+        elif n:
+            block(0)
         return out
 
     def estimate_one(self, qpos, qvel, com, com_vel, mode: int) -> dict:
         """The estimate of one state as Python scalars (:meth:`estimate`'s keys but
-        ``margin_spread``): the single-state path, a few microseconds."""
+        ``margin_spread``): the single-state path, a few numpy calls."""
         lay = self.layout
         cx, cz = float(com[0]), float(com[1])
         vx, vz = float(com_vel[0]), float(com_vel[1])
@@ -156,21 +197,19 @@ class Estimator:
         onehot = self._onehot.get(mode)
         if onehot is None:
             raise ValueError(f"contact mode must be one of {FEASIBLE_MODES}")
-        values = [*np.asarray(qpos, dtype=float).tolist(), *np.asarray(qvel, dtype=float).tolist(),
-                  cx, cz, vx, vz, front, back, *onehot]  # fmt: skip
-        if len(values) != lay.size + 1:
+        x, h1, h2, out = self._x, self._h1, self._h2, self._out
+        if len(qpos) != lay.nq or len(qvel) != lay.nv:
             raise ValueError(f"a state needs qpos of {lay.nq} and qvel of {lay.nv} values")
-        if not math.isfinite(sum(values)):
+        x[: lay.nq], x[lay.nq : lay.nq + lay.nv] = qpos, qvel
+        x[self._tail] = [cx, cz, vx, vz, front, back, *onehot]
+        if not math.isfinite(sum(x.tolist())):  # Python's sum: no floating-point warnings
             raise ValueError("the state has non-finite values")
-        h1, h2, out = self._h1, self._h2, self._out
-        x = np.array(values, dtype=np.float32)
-        np.maximum(np.dot(x, self.w1_one, out=h1), 0.0, out=h1)
-        np.maximum(np.dot(h1, self.w2_one, out=h2), 0.0, out=h2)
-        out = np.dot(h2, self.w3_one, out=out).tolist()  # scaled to m/s
+        np.maximum(np.dot(x, self.w1, out=h1), self._z1, out=h1)
+        np.maximum(np.dot(h1, self.w2_one, out=h2), self._z1, out=h2)
+        ends = np.dot(h2, self.w3_one, out=out).tolist()  # the corrections, m/s
         lo0, hi0 = (back, front) if vx >= 0 else (front, back)
-        lo = [lo0 + v for v in out[0::2]]
-        hi = [hi0 + v for v in out[1::2]]
-        margins = [min(a, b) for a, b in zip(lo, hi)]
+        lo, hi = [lo0 + v for v in ends[0::2]], [hi0 + v for v in ends[1::2]]
+        margins = [a if a < b else b for a, b in zip(lo, hi)]
         n = len(margins)
         mu = sum(margins) / n
         spread = math.sqrt(sum((m - mu) ** 2 for m in margins) / n)

@@ -142,13 +142,15 @@ def label_states(
     progress=None,
     labeler: StateLabeler | None = None,
     backend: str = "local",
+    max_solve_s: float | None = None,
 ) -> dict:
     """Label every state of ``states`` (module docstring); the CLI's JSON object (``labeler``:
     one already built for ``model`` and ``profile``; ``backend``: ``local`` processes or
-    ``ray``)."""
+    ``ray``; ``max_solve_s``: the CPU-time budget of a solve, :class:`StateLabeler`)."""
     check_workers(workers)
     t0 = time.perf_counter()
-    labeler = labeler or StateLabeler(model, profile)
+    make = partial(StateLabeler, max_solve_s=max_solve_s)
+    labeler = labeler or make(model, profile)
     rows = read_states(states)
     check_states(labeler, rows)
     done = _done(Path(out), model, labeler.profile_name) if out is not None else {}
@@ -163,7 +165,7 @@ def label_states(
     if workers == 1 and backend == "local":
         fresh = map_tasks(partial(_label_chain, labeler), tasks, on_result=finished)
     else:
-        fresh = map_tasks(_label_chain, tasks, workers, StateLabeler, (model, profile),
+        fresh = map_tasks(_label_chain, tasks, workers, make, (model, profile),
                           on_result=finished, backend=backend)  # fmt: skip
     fresh = [r for chain in fresh for r in chain]
     results = sorted(list(done.values()) + fresh, key=lambda r: r["id"])

@@ -36,6 +36,7 @@ from bobgym.models.stance import FALL_HEIGHTS
 from bobgym.models.stance import profile as contact_profile
 from bobgym.models.strength import DEFAULT_TORQUE_MODEL
 
+FINAL = ("ok", "infeasible", "max_time")  # solve outcomes that are not retried
 STANCE_TOL = 5e-3  # m: the given foot may sit this far from where the stance law puts it
 STANCE_RATE_TOL = 0.05  # m/s: and move this fast against it (soft contacts creep)
 # rad beyond a joint range still accepted (and clipped): MuJoCo's joint limits are soft, and a
@@ -131,10 +132,12 @@ class StateLabeler:
         torque_model: str = DEFAULT_TORQUE_MODEL,
         body: str | None = None,
         margins: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        max_solve_s: float | None = None,
     ) -> None:
         """``margins``: robustness margins of a replay's plans (COP m, normal force and friction
         as fractions of m g, :class:`~bobgym.labelers.ocp.wholebody.WholeBodyProblem`); none
-        for ground truth."""
+        for ground truth. ``max_solve_s``: IPOPT's CPU-time budget per solve (None: none); a
+        solve that spends it ends ``max_time`` and is not retried (a failure, never a label)."""
         spec = bob_model(model)
         self.name, self.family, self.margins = model, spec.family, tuple(margins)
         self.mjmodel = load_model(model)
@@ -151,6 +154,11 @@ class StateLabeler:
             )
         self.profile = getattr(self.base, "profile", contact_profile(profile))
         self.options = {**transcription_options(model), **STATE_TRANSCRIPTION.get(self.family, {})}
+        if max_solve_s is not None:
+            if not max_solve_s > 0:
+                raise ValueError(f"max_solve_s must be > 0 s, got {max_solve_s}")
+            ipopt = {**self.options.get("ipopt", {}), "ipopt.max_cpu_time": float(max_solve_s)}
+            self.options["ipopt"] = ipopt
         self._transcriptions: dict[tuple[str, float], Transcription] = {}
 
     # ------------------------------------------------------------------ states
@@ -272,7 +280,7 @@ class StateLabeler:
             if first.status == "ok":
                 w0, multipliers, monotone = first.w, first.multipliers, True
         res = tr.solve_state(par, sign, knot0, w0, multipliers, monotone)
-        if res.status in ("ok", "infeasible"):
+        if res.status in FINAL:
             return res
         return _spent(tr.solve_state(par, sign, knot0, res.w, res.multipliers, monotone=True), res)
 
@@ -339,7 +347,7 @@ class StateLabeler:
             if start is None or start.status != "ok":
                 return self._solve(tr, r0, rd0, sign, free, (f, f), None)
             res = self._solve(tr, r0, rd0, sign, free, (f, f), start.w, start.multipliers)
-            if res.status in ("ok", "infeasible"):
+            if res.status in FINAL:
                 return res
             return _spent(self._solve(tr, r0, rd0, sign, free, (f, f), None), res)
 
@@ -370,7 +378,7 @@ class StateLabeler:
         w0 = warm.w if warm is not None else None
         lam = warm.multipliers if warm is not None else None
         res = self._solve(tr, r0, rd0, float(direction), (1.0, 1.0), force, w0, lam)
-        if res.status not in ("ok", "infeasible") and warm is not None:
+        if res.status not in FINAL and warm is not None:
             res = _spent(self._solve(tr, r0, rd0, float(direction), (1.0, 1.0), force, None), res)
         if res.status == "failed_check":  # polish: a smoother recovery from a slightly smaller push
             f = POLISH * res.objective_velocity / duration

@@ -25,6 +25,19 @@ def metrics_table(metrics: dict) -> str:
     return "\n".join(lines)
 
 
+def _active(card: dict) -> str:
+    """The active-learning round's lines (empty without one)."""
+    act = card.get("active")
+    if not act:
+        return ""
+    st = act["states"]
+    return f"""- active learning (`bobgym.training.estimator_active`): {st["states"]} states of a
+  pool of {st["pool"]} (the training pushes, other seeds) where the first ensemble was least
+  sure (smallest calibrated logit), labeled and trained on with the rest: rays {act["rays"]}.
+  The first ensemble's metrics are the card's `metrics_before_active`.
+"""
+
+
 def model_card(card: dict) -> str:
     """The card's Markdown text."""
     from bobgym import catalogue
@@ -52,7 +65,7 @@ both ends and across the line (`bobgym.training.estimator_set`).
 - samples: {card["samples"]}
 - `test`: the same push distribution on other seeds, never trained on; `shift`: pushes on
   {body} with pulses of 20-50 ms (random) and 50 or 200 ms (post-push).
-
+{_active(card)}
 ## Model
 An ensemble of {t["members"]} MLPs (2 x {t["hidden"]} ReLU), {t["epochs"]} epochs, bootstrap over
 rays; confidence `sigmoid(m / sqrt((a s)^2 + b^2))` with (a, b) = {card["calibration"]} fitted on

@@ -11,11 +11,12 @@ other so that each solve warm-starts the next):
 * ``direction``: a visited posture in flat stance with a random velocity direction of its
   hinges (the foot at rest), the ray's whole line being labeled by one solve.
 
-A split is one push distribution and seed range: ``train`` and ``test`` share the env's own
-pushes (test on other seeds, never trained on), ``shift`` pushes another body with pulses of
-other durations. The states file is the labeler's (:mod:`bobgym.labelers.margins`) with columns
-``chain``, ``source``, ``split``, ``agent`` added; states the labeler refuses (off the stance,
-mostly mid-fall) are dropped and counted.
+A split is one push distribution and seed range: ``train``, ``test`` and ``active`` share the
+env's own pushes (test on other seeds, never trained on; active is the pool that active learning
+picks from), ``shift`` pushes another body with pulses of other durations. The states file is
+the labeler's (:mod:`bobgym.labelers.margins`) with columns ``chain``, ``source``, ``split``,
+``agent`` added; states the labeler refuses (off the stance, mostly mid-fall) are dropped and
+counted.
 """
 
 from __future__ import annotations
@@ -52,6 +53,8 @@ class Split:
 SPLITS = {
     "train": Split("train", 0, {}),
     "test": Split("test", 10_000, {}),
+    # the active-learning pool (:mod:`bobgym.training.estimator_active`): the training pushes
+    "active": Split("active", 30_000, {}),
     # another body (the thigh; the LIP has one body) and pulses of other durations
     "shift": Split("shift", 20_000, {"push_duration_range": (0.02, 0.05)}, "thigh", (0.05, 0.2)),
 }

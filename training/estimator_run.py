@@ -6,6 +6,12 @@ datasets of :mod:`bobgym.labelers.margins`), the BoB of the COM-plane peer
 (``runs/<model>.parquet``), and the ensemble's members. The artifact directory gets
 ``weights.npz``, ``card.json``, ``MODEL_CARD.md`` and ``heldout.parquet`` (the held-out
 samples, so that ``bobgym estimate --evaluate`` recomputes the card's metrics).
+
+With ``active = k``, one round of active learning follows the first ensemble
+(:mod:`bobgym.training.estimator_active`): ``k`` states picked from a pool of
+``active_episodes`` episodes per agent (``pool_active.parquet``, scored once), labeled
+(``states_active.parquet``, ``labels_active``), and the ensemble trained again on both
+(``active/members``); the card keeps the first ensemble's metrics beside the final ones.
 """
 
 from __future__ import annotations
@@ -45,6 +51,9 @@ class RunConfig:
     out: Path | None = None
     train: TrainConfig = field(default_factory=TrainConfig)
     chains: dict[str, list[int]] | None = None  # per split, the chains kept (None: all)
+    active: int = 0  # states an active-learning round adds (0: none)
+    active_episodes: int = 10  # its pool: episodes per agent
+    max_solve_s: float | None = None  # the labeler's CPU-time budget per solve (None: none)
 
     def __post_init__(self):
         catalogue.model(self.model)
@@ -53,6 +62,11 @@ class RunConfig:
         if len(self.episodes) != 3 or min(self.episodes) < 1:
             raise ValueError(f"episodes need 3 counts >= 1 (train, test, shift), got "
                              f"{self.episodes}")  # fmt: skip
+        if self.active < 0 or self.active_episodes < 1:
+            raise ValueError(f"active needs k >= 0 states from >= 1 episodes, got "
+                             f"{self.active} from {self.active_episodes}")  # fmt: skip
+        if self.max_solve_s is not None and not self.max_solve_s > 0:
+            raise ValueError(f"max_solve_s must be > 0 s, got {self.max_solve_s}")
 
     @property
     def work_dir(self) -> Path:
@@ -85,22 +99,58 @@ def _stage_states(cfg: RunConfig, env_id: str, quiet: bool) -> dict:
     return counts
 
 
-def _stage_labels(cfg: RunConfig, quiet: bool) -> dict:
+def _stage_labels(cfg: RunConfig, quiet: bool, splits=SPLITS) -> dict:
     from tqdm import tqdm
 
     from bobgym.labelers.margins import label_states
 
     out = {}
-    for split in SPLITS:
+    for split in splits:
         states = cfg.work_dir / f"states_{split}.parquet"
         labels = cfg.work_dir / f"labels_{split}.parquet"
         n = pq.read_metadata(states).num_rows
         with tqdm(total=n, desc=f"label {split}", unit="state", disable=quiet) as bar:
             res = label_states(cfg.model, states, labels, cfg.workers, progress=bar.update,
-                               backend=cfg.backend)  # fmt: skip
+                               backend=cfg.backend, max_solve_s=cfg.max_solve_s)  # fmt: skip
         out[split] = {k: res[k] for k in ("states", "balanced", "not_balanced", "unknown",
                                           "median_solve_s", "wall_s")}  # fmt: skip
     return out
+
+
+def _stage_active(cfg: RunConfig, env_id: str, est: Estimator, mj, quiet: bool) -> dict:
+    """The active round's pool (collected and scored once: ``pool_active.parquet``), its
+    selection (``states_active.parquet``, pool ids) and their labels."""
+    from bobgym.training.estimator_active import acquisition, select
+    from bobgym.training.estimator_data import collect, write_states
+
+    pool_path, info = cfg.work_dir / "pool_active.parquet", cfg.work_dir / "active.json"
+    if not pool_path.exists():
+        pool, counts = collect(env_id, "active", cfg.active_episodes)
+        for r, a in zip(pool, acquisition(est, mj, pool) if pool else []):
+            r["acquisition"] = float(a)
+        write_states(pool_path, pool)
+        info.write_text(json.dumps({**counts, "episodes": cfg.active_episodes}) + "\n")
+    counts = json.loads(info.read_text())
+    if counts["episodes"] != cfg.active_episodes:
+        raise ValueError(f"{pool_path} is a pool of {counts['episodes']} episodes per agent, not "
+                         f"{cfg.active_episodes}: pass --active-episodes {counts['episodes']} or "
+                         "remove it and labels_active.parquet")  # fmt: skip
+    rows = select(pq.read_table(pool_path).to_pylist(), cfg.active)
+    write_states(cfg.work_dir / "states_active.parquet", rows)
+    counts = {**counts, "pool": counts.pop("states"), "states": len(rows),
+              "chains": len({r["chain"] for r in rows})}  # fmt: skip
+    if not quiet:
+        print(f"states active: {counts}")
+    return {"states": counts, "labels": _stage_labels(cfg, quiet, ("active",))["active"]}
+
+
+def _calibrated(weights: dict, card: dict, layout: FeatureLayout, val: Samples) -> Estimator:
+    """The estimator of ``weights`` with ``(a, b)`` fitted on the validation samples (written
+    into ``weights``)."""
+    est = Estimator({**weights, "calibration": np.array([1.0, 0.02])}, card, layout)
+    e = est.summarise(est.ends(val.x), val.com_vx)
+    weights["calibration"] = np.array(calibrate(e["margin"], e["margin_spread"], val.balanced))
+    return Estimator(weights, card, layout)
 
 
 def _split_chains(rays: list[dict], seed: int) -> np.ndarray:
@@ -173,7 +223,8 @@ def run(cfg: RunConfig, quiet: bool = False) -> dict:
         )
         if split == "train":
             val = _split_chains(rays, cfg.train.seed)
-            sets["train"] = samples(mj, layout, [r for r, v in zip(rays, val) if not v], k)
+            train_rays = [r for r, v in zip(rays, val) if not v]
+            sets["train"] = samples(mj, layout, train_rays, k)
             sets["validation"] = samples(mj, layout, [r for r, v in zip(rays, val) if v], 7)
         else:
             sets[split] = samples(mj, layout, rays, k)
@@ -187,19 +238,28 @@ def run(cfg: RunConfig, quiet: bool = False) -> dict:
         "rays": rays_counts, "samples": {k: len(v.x) for k, v in sets.items()},
         "bob_rows": bob,
     }  # fmt: skip
-    est = Estimator({**weights, "calibration": np.array([1.0, 0.02])}, card, layout)
-    val = sets["validation"]
-    e = est.summarise(est.ends(val.x), val.com_vx)
-    a, b = calibrate(e["margin"], e["margin_spread"], val.balanced)
-    weights["calibration"] = np.array([a, b])
-    est = Estimator(weights, card, layout)
+    est = _calibrated(weights, card, layout, sets["validation"])
     heldout = {k: sets[k] for k in ("test", "shift")}
-    card["calibration"] = [a, b]
+    labeled = list(SPLITS)
+    if cfg.active:
+        card["metrics_before_active"] = evaluate_artifact(est, heldout)
+        card["active"] = _stage_active(cfg, env_id, est, mj, quiet)
+        # every labeled state of the pool (a smaller round than an earlier one keeps its labels)
+        rays, card["active"]["rays"] = read_rays(
+            cfg.work_dir / "pool_active.parquet", cfg.work_dir / "labels_active.parquet"
+        )
+        # one call over both lists: the training part's samples are those of the first round
+        sets["train"] = samples(mj, layout, train_rays + rays, 0)
+        card["samples"]["train"] = len(sets["train"].x)
+        weights = train(sets["train"], layout, cfg.train, cfg.work_dir / "active")
+        est = _calibrated(weights, card, layout, sets["validation"])
+        labeled.append("active")
+    card["calibration"] = [est.a, est.b]
     card["metrics"] = evaluate_artifact(est, heldout)
     card["train_wall_s"] = time.perf_counter() - t0
     solves = np.concatenate([pq.read_table(cfg.work_dir / f"labels_{s}.parquet",
                                            columns=["solve_s"])["solve_s"].to_numpy()
-                             for s in SPLITS])  # fmt: skip
+                             for s in labeled])  # fmt: skip
     card["label_cpu_s"], card["label_median_s"] = float(solves.sum()), float(np.median(solves))
     card["command"] = command_of(cfg)
     export(cfg.out_dir, weights, card, heldout)
@@ -227,6 +287,10 @@ def command_of(cfg: RunConfig) -> str:
             + ";".join(f"{k}={','.join(map(str, v))}" for k, v in sorted(cfg.chains.items()))
             + "'"
         )
+    if cfg.active:
+        chains += f" --active {cfg.active} --active-episodes {cfg.active_episodes}"
+    if cfg.max_solve_s is not None:
+        chains += f" --max-solve-s {cfg.max_solve_s:g}"
     return (f"bobgym train-estimator --model {cfg.model} --episodes "
             f"{','.join(map(str, cfg.episodes))}{chains} --members {t.members} --hidden "
             f"{t.hidden} --epochs {t.epochs} --workers {cfg.workers} --work {cfg.work_dir} --out "

@@ -158,7 +158,7 @@ class BobProblem(ABC):
 class PointResult:
     """Outcome of one solve."""
 
-    status: str  # ok | infeasible | max_iter | failed_check | failed:<ipopt status>
+    status: str  # ok | infeasible | max_iter | max_time | failed_check | failed:<ipopt status>
     value: float | None  # extreme initial COM x-velocity, only when status == "ok"
     objective_velocity: float  # the optimiser's velocity, whatever the status
     solve_s: float
@@ -689,6 +689,8 @@ class Transcription:
             status = "infeasible"
         elif ret == "Maximum_Iterations_Exceeded":
             status = "max_iter"
+        elif ret == "Maximum_CpuTime_Exceeded":
+            status = "max_time"
         else:
             status = f"failed:{ret}"
         value = v if status == "ok" else None

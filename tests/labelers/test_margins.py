@@ -41,6 +41,17 @@ def test_warm_chains_label_as_cold_solves(states, tmp_path):
     assert _ends(warm) == pytest.approx(_ends(cold), abs=1e-6)
 
 
+def test_a_spent_solve_budget_is_a_failure_never_a_label(states):
+    """With a CPU budget below one IPOPT iteration's, every solve ends ``max_time``: no margin,
+    no class."""
+    rows = label_states("lip", states, max_solve_s=1e-6)["rows"]
+    for r in rows:
+        assert (r["status_min"], r["status_max"]) == ("max_time", "max_time")
+        assert r["s_min"] is None and r["s_max"] is None and r["balanced"] is None
+    with pytest.raises(ValueError, match="max_solve_s must be > 0"):
+        label_states("lip", states, max_solve_s=0.0)
+
+
 def test_a_killed_run_resumes_with_what_it_wrote(states, tmp_path, monkeypatch):
     out = tmp_path / "labels.parquet"
     real = margins._label_chain

@@ -17,13 +17,15 @@ import pytest
 from bobgym.cli import main
 from bobgym.envs.wrappers import BalanceEstimate
 from bobgym.estimator import Estimator
-from bobgym.estimator.features import FeatureLayout, xcom_ends
+from bobgym.estimator.features import FeatureLayout, com_state, xcom_ends
 from bobgym.labelers.margins import label_states
 from bobgym.models import load_model
+from bobgym.training.estimator_active import acquisition, select
 from bobgym.training.estimator_run import evaluate_artifact, read_heldout
 from bobgym.training.estimator_set import read_rays, samples
 
-TINY = ["--episodes", "1,1,1", "--members", "2", "--hidden", "8", "--epochs", "20"]
+TINY = ["--episodes", "1,1,1", "--members", "2", "--hidden", "8", "--epochs", "20", "--active",
+        "8", "--active-episodes", "1"]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -76,6 +78,36 @@ def test_the_run_writes_an_artifact_whose_card_is_reproducible(run_dir, capsys):
     assert main(["estimate", "--model", "lip", "--estimator", str(art), "--evaluate",
                  "--json"]) == 0  # fmt: skip
     assert json.loads(capsys.readouterr().out)["metrics"] == card["metrics"]
+
+
+def test_the_active_round_labels_the_least_certain_states_and_trains_on_them(run_dir):
+    card = json.loads((run_dir / "artifact" / "card.json").read_text())
+    act = card["active"]
+    assert act["states"]["states"] == 8 and act["states"]["pool"] > 8
+    assert act["labels"]["states"] == 8 and act["rays"]["rays"] + act["rays"]["unknown"] <= 8
+    assert "metrics_before_active" in card and "--active 8 --active-episodes 1" in card["command"]
+    pool = pq.read_table(run_dir / "pool_active.parquet").to_pylist()
+    picked = pq.read_table(run_dir / "states_active.parquet").to_pylist()
+    worst_kept = max(r["acquisition"] for r in picked)
+    ids = {r["id"] for r in picked}
+    assert all(r["acquisition"] >= worst_kept for r in pool if r["id"] not in ids)
+    assert [r["id"] for r in picked] == sorted(ids)  # pool order, pool ids
+    # the LIP's estimator is the XCoM rule: the least certain states are those nearest the
+    # rule's boundary, whatever their order in the pool
+    est = Estimator.load(run_dir / "artifact")
+    lay, model = est.layout, load_model("lip")
+    x, z, *_ = com_state(model, [0.0], [0.0])[0]
+    edge = np.sqrt(lay.gravity / z) * (lay.toe - x)  # the boundary's velocity at rest's x
+    speeds = [0.0, 0.5 * edge, edge + 0.004, 2.0 * edge, edge - 0.003, 0.9 * edge]
+    pool = [{"id": i, "chain": 0, "qpos": [0.0], "qvel": [v], "mode": 1}
+            for i, v in enumerate(speeds)]  # fmt: skip
+    for r, a in zip(pool, acquisition(est, model, pool)):
+        r["acquisition"] = a
+    chosen = select(pool, 2)
+    assert [r["id"] for r in chosen] == [2, 4]  # pool order kept
+    assert len(select(pool, 10)) == len(pool)
+    with pytest.raises(ValueError, match="k >= 1"):
+        select(pool, 0)
 
 
 def test_a_rerun_resumes_every_stage(run_dir, capsys):
