@@ -5,8 +5,9 @@
 Prints (medians of ``--repeats``): batched states/s and single-state microseconds of the
 estimator (goals: >= 1,000,000 states/s on 2 cores, <= 20 us) and of the XCoM rule on the same
 states; the labeler's ray margin of one of those states (s, a cold solve); and an env step with
-and without the ``BalanceEstimate`` wrapper (goal: <= 10 % more). The states are the baseline's
-under the env's random pushes, tiled to the batch size.
+and without the ``BalanceEstimate`` wrapper (goal: <= 10 % more; runs of the two alternate, the
+overhead is the median paired ratio). The states are the baseline's under the env's random
+pushes, tiled to the batch size.
 """
 
 from __future__ import annotations
@@ -53,15 +54,21 @@ def _median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
-def _env_step_us(env, steps: int, repeats: int) -> float:
-    zero = np.zeros(env.action_space.shape)
+def _env_steps_us(plain, wrapped, steps: int, repeats: int) -> tuple[float, float, float]:
+    """Median step time (us) of both envs and the median of the paired ratios minus 1: the runs
+    alternate, so that a drift of the machine's speed hits both alike."""
+    zero = np.zeros(plain.action_space.shape)
 
-    def run():
+    def run(env) -> float:
         env.reset(seed=0, options={"push": []})
+        t = time.perf_counter()
         for _ in range(steps):
             env.step(zero)
+        return (time.perf_counter() - t) / steps * 1e6
 
-    return _median_time(run, repeats) / steps * 1e6
+    pairs = [(run(plain), run(wrapped)) for _ in range(repeats)]
+    ratio = statistics.median(w / p for p, w in pairs)
+    return statistics.median(p for p, _ in pairs), statistics.median(w for _, w in pairs), ratio - 1
 
 
 def main() -> None:
@@ -104,9 +111,9 @@ def main() -> None:
         )
     plain = gym.make(env_id, random_pushes=False)
     wrapped = BalanceEstimate(gym.make(env_id, random_pushes=False), est)
-    res["env_step_us"] = _env_step_us(plain, 500, args.repeats)
-    res["wrapped_step_us"] = _env_step_us(wrapped, 500, args.repeats)
-    res["wrapper_overhead"] = res["wrapped_step_us"] / res["env_step_us"] - 1
+    res["env_step_us"], res["wrapped_step_us"], res["wrapper_overhead"] = _env_steps_us(
+        plain, wrapped, 200, 4 * args.repeats
+    )
     res["batched_ratio_vs_xcom"] = res["estimator_states_per_s"] / res["xcom_states_per_s"]
     print(json.dumps(res, indent=1))
 

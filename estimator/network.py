@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import json
 import math
-from concurrent.futures import ThreadPoolExecutor
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +26,6 @@ from bobgym.models.contact_modes import FEASIBLE_MODES
 ARTIFACT_DIR = Path(__file__).resolve().parent.parent / "training" / "estimators"
 CLASSES = ("balanced", "steppable", "falling")
 CHUNK = 4096  # states per block of a batched estimate (its hidden layers stay in cache)
-THREADS = 2  # blocks evaluated at once
 SUMMARY = ("margin", "margin_spread", "d_lo", "d_hi", "s_min", "s_max", "p_balanced", "confidence")
 WEIGHTS = ("mean", "std", "w1", "b1", "w2", "b2", "w3", "b3", "scale", "calibration")
 
@@ -51,28 +50,37 @@ class Estimator:
             raise ValueError(
                 f"estimator weights take {n_in} features, the model gives {layout.size}"
             )
-        # every member's first layer as one matrix, the standardisation folded in and a constant
-        # input unit carrying the biases: [x, 1] w1 = [h_1 .. h_M, 1]; the scale folded into the
-        # last layer
-        w1 = (w["w1"] / w["std"][None, :, None]).transpose(1, 0, 2).reshape(n_in, -1)
-        b1 = (w["b1"] - ((w["mean"] / w["std"]) @ w["w1"])[:, None]).reshape(-1)
-        self.w1 = _with_bias(w1, b1)
-        self.w2, self.b2 = w["w2"], w["b2"]
-        self.w3, self.b3 = w["w3"] * w["scale"], w["b3"] * w["scale"]
-        width = self.members * self.hidden
-        self._zeros1 = np.zeros((CHUNK, width + 1), dtype=np.float32)  # ReLU's other operand
-        self._zeros2 = np.zeros((self.members, CHUNK, self.hidden), dtype=np.float32)
-        # one state: the later layers block-diagonal too (one product per layer)
-        self.w2_one = _with_bias(_block_diagonal(self.w2), self.b2.reshape(-1))
-        self.w3_one = _with_bias(_block_diagonal(self.w3), self.b3.reshape(-1), last=True)
+        # Every layer carries a constant unit per member, so every bias is a row of a product:
+        # the first layer of all members is one matrix (the standardisation folded in) giving
+        # [h_1, 1, h_2, 1, ...]; member m's second layer maps [h_m, 1] to [h'_m, 1], its last
+        # layer [h'_m, 1] to its two corrections (the scale folded in).
+        m_, h = self.members, self.hidden
+        w1 = w["w1"] / w["std"][None, :, None]  # (m, n_in, h)
+        b1 = w["b1"][:, 0] - np.einsum("i,mih->mh", w["mean"] / w["std"], w["w1"])
+        first = np.zeros((n_in + 1, m_, h + 1), dtype=np.float32)
+        first[:n_in, :, :h] = w1.transpose(1, 0, 2)
+        first[n_in, :, :h], first[n_in, :, h] = b1, 1.0
+        self.w1 = first.reshape(n_in + 1, -1)
+        self.w2 = np.zeros((m_, h + 1, h + 1), dtype=np.float32)
+        self.w2[:, :h, :h], self.w2[:, h, :h], self.w2[:, h, h] = w["w2"], w["b2"][:, 0], 1.0
+        self.w3 = np.concatenate([w["w3"], w["b3"]], axis=1) * w["scale"]  # (m, h + 1, 2)
+        width = m_ * (h + 1)
+        self._zeros1 = np.zeros((CHUNK, width), dtype=np.float32)  # ReLU's other operand
+        self._zeros2 = np.zeros((m_, CHUNK, h + 1), dtype=np.float32)
+        self._buffers = threading.local()  # each thread's block arrays (callers may use threads)
+        # one state: the later layers block-diagonal too (one product per layer), the last one
+        # with two more columns, the members' mean corrections of d_lo and d_hi
+        self.w2_one = _block_diagonal(self.w2)
+        w3_one = _block_diagonal(self.w3)
+        self.w3_one = np.hstack([w3_one, w3_one.reshape(width, m_, 2).mean(axis=1)])
         k = layout.nq + layout.nv
         self._tail = slice(k, layout.size + 1)  # COM, XCoM margins, mode one-hot, constant
         self._onehot = {m: [float(m == n) for n in FEASIBLE_MODES] + [1.0] for m in FEASIBLE_MODES}
         self._x = np.empty(n_in + 1, dtype=np.float32)
-        self._h1 = np.empty(width + 1, dtype=np.float32)
-        self._h2 = np.empty(width + 1, dtype=np.float32)
-        self._out = np.empty(2 * self.members, dtype=np.float32)
-        self._z1 = np.zeros(width + 1, np.float32)
+        self._h1 = np.empty(width, dtype=np.float32)
+        self._h2 = np.empty(width, dtype=np.float32)
+        self._out = np.empty(2 * m_ + 2, dtype=np.float32)
+        self._z1 = np.zeros(width, np.float32)
 
     @classmethod
     def load(cls, path_or_model: str | Path) -> Estimator:
@@ -111,17 +119,22 @@ class Estimator:
 
     def _forward(self, xa: np.ndarray) -> np.ndarray:
         """Every member's learned correction ``(members, n, 2)`` for at most ``CHUNK`` rows
-        ``[x, 1]`` (float32): the first layer one product, the second one per member."""
-        n, h = len(xa), self.hidden
-        first = xa @ self.w1
+        ``[x, 1]`` (float32): the first layer one product, the others one per member, in this
+        thread's arrays (the result is valid until the thread's next call)."""
+        n, m_, h = len(xa), self.members, self.hidden + 1
+        buf = self._buffers.__dict__
+        if not buf:  # allocated once per thread: fresh pages cost more than the products
+            buf["first"] = np.empty((CHUNK, m_ * h), dtype=np.float32)
+            buf["hidden"] = np.empty((m_, CHUNK, h), dtype=np.float32)
+            buf["out"] = np.empty((m_, CHUNK, 2), dtype=np.float32)
+        first, hidden, out = buf["first"][:n], buf["hidden"][:, :n], buf["out"][:, :n]
+        np.matmul(xa, self.w1, out=first)
         np.maximum(first, self._zeros1[:n], out=first)  # an array operand: faster than 0.0
-        hidden = np.empty((self.members, n, h), dtype=np.float32)
-        for m in range(self.members):
+        for m in range(m_):
             np.matmul(first[:, m * h : (m + 1) * h], self.w2[m], out=hidden[m])
-        hidden += self.b2
         np.maximum(hidden, self._zeros2[:, :n], out=hidden)
-        out = hidden @ self.w3
-        out += self.b3
+        for m in range(m_):
+            np.matmul(hidden[m], self.w3[m], out=out[m])
         return out
 
     def _augmented(self, x: np.ndarray) -> np.ndarray:
@@ -160,80 +173,62 @@ class Estimator:
 
     def estimate(self, qpos, qvel, com, com_vel, mode) -> dict[str, np.ndarray]:
         """The estimate of a batch of states (arrays with a leading batch axis; float32
-        results), in blocks of ``CHUNK`` states evaluated by ``THREADS`` threads (numpy releases
-        the interpreter lock in its loops and products)."""
+        results), in blocks of ``CHUNK`` states (one thread: the products use the BLAS's own;
+        two blocks on two threads were slower on the 2-core machine, docs/estimator.md)."""
         qpos, qvel = np.atleast_2d(qpos), np.atleast_2d(qvel)
         com, com_vel = np.atleast_2d(com), np.atleast_2d(com_vel)
         n = len(qpos)
         mode = np.broadcast_to(np.asarray(mode), (n,))
         out = {k: np.empty(n, dtype=np.float32) for k in SUMMARY}
         out["balance_class"] = np.empty(n, dtype="<U8")
-
-        def block(a: int) -> None:
+        xa = np.empty((min(n, CHUNK), self.layout.size + 1), dtype=np.float32)
+        xa[:, -1] = 1.0
+        for a in range(0, n, CHUNK):
             c = slice(a, a + CHUNK)
-            xa = np.empty((len(qpos[c]), self.layout.size + 1), dtype=np.float32)
-            xa[:, -1] = 1.0
-            features(self.layout, qpos[c], qvel[c], com[c], com_vel[c], mode[c], out=xa[:, :-1])
-            part = self.summarise(self._forward(xa) + xcom_ends(self.layout, xa), com_vel[c, 0])
+            x = xa[: len(qpos[c])]
+            features(self.layout, qpos[c], qvel[c], com[c], com_vel[c], mode[c], out=x[:, :-1])
+            part = self.summarise(self._forward(x) + xcom_ends(self.layout, x), com_vel[c, 0])
             for k, v in part.items():
                 out[k][c] = v
-
-        starts = range(0, n, CHUNK)
-        if len(starts) > 1:
-            with ThreadPoolExecutor(THREADS) as pool:
-                list(pool.map(block, starts))  # list(): a block's error is raised here
-        elif n:
-            block(0)
         return out
 
     def estimate_one(self, qpos, qvel, com, com_vel, mode: int) -> dict:
         """The estimate of one state as Python scalars (:meth:`estimate`'s keys but
         ``margin_spread``): the single-state path, a few numpy calls."""
         lay = self.layout
-        cx, cz = float(com[0]), float(com[1])
-        vx, vz = float(com_vel[0]), float(com_vel[1])
+        cx, cz = com.tolist() if isinstance(com, np.ndarray) else map(float, com)
+        vx = float(com_vel[0])
         omega = math.sqrt(lay.gravity / max(cz, 1e-3))
         front, back = omega * (lay.toe - cx) - vx, vx - omega * (lay.heel - cx)
         onehot = self._onehot.get(mode)
         if onehot is None:
             raise ValueError(f"contact mode must be one of {FEASIBLE_MODES}")
-        x, h1, h2, out = self._x, self._h1, self._h2, self._out
-        if len(qpos) != lay.nq or len(qvel) != lay.nv:
-            raise ValueError(f"a state needs qpos of {lay.nq} and qvel of {lay.nv} values")
-        x[: lay.nq], x[lay.nq : lay.nq + lay.nv] = qpos, qvel
-        x[self._tail] = [cx, cz, vx, vz, front, back, *onehot]
+        x, h1, h2 = self._x, self._h1, self._h2
+        nq = lay.nq
+        if len(qpos) != nq or len(qvel) != lay.nv:
+            raise ValueError(f"a state needs qpos of {nq} and qvel of {lay.nv} values")
+        x[:nq], x[nq : self._tail.start] = qpos, qvel
+        x[self._tail] = [cx, cz, vx, float(com_vel[1]), front, back, *onehot]
         if not math.isfinite(sum(x.tolist())):  # Python's sum: no floating-point warnings
             raise ValueError("the state has non-finite values")
         np.maximum(np.dot(x, self.w1, out=h1), self._z1, out=h1)
         np.maximum(np.dot(h1, self.w2_one, out=h2), self._z1, out=h2)
-        ends = np.dot(h2, self.w3_one, out=out).tolist()  # the corrections, m/s
+        e = np.dot(h2, self.w3_one, out=self._out).tolist()  # corrections, then their means
         lo0, hi0 = (back, front) if vx >= 0 else (front, back)
-        lo, hi = [lo0 + v for v in ends[0::2]], [hi0 + v for v in ends[1::2]]
-        margins = [a if a < b else b for a, b in zip(lo, hi)]
-        n = len(margins)
-        mu = sum(margins) / n
-        spread = math.sqrt(sum((m - mu) ** 2 for m in margins) / n)
-        d_lo, d_hi = sum(lo) / n, sum(hi) / n
+        margins = [lo0 + a if lo0 + a < hi0 + b else hi0 + b for a, b in zip(e[0:-2:2], e[1:-2:2])]
+        mu = sum(margins) / self.members
+        spread = math.sqrt(sum([(m - mu) * (m - mu) for m in margins]) / self.members)
+        d_lo, d_hi = lo0 + e[-2], hi0 + e[-1]
         p = 0.5 + 0.5 * math.tanh(0.5 * mu / math.sqrt((self.a * spread) ** 2 + self.b**2))
         speed = abs(vx)
+        moving = speed > 1e-9
         return {
             "balance_class": "balanced" if mu > 0 else "falling", "margin": mu,
             "d_lo": d_lo, "d_hi": d_hi,
-            "s_min": 1.0 - d_lo / speed if speed > 1e-9 else -math.inf,
-            "s_max": 1.0 + d_hi / speed if speed > 1e-9 else math.inf,
+            "s_min": 1.0 - d_lo / speed if moving else -math.inf,
+            "s_max": 1.0 + d_hi / speed if moving else math.inf,
             "p_balanced": p, "confidence": p if mu > 0 else 1.0 - p,
         }  # fmt: skip
-
-
-def _with_bias(w: np.ndarray, b: np.ndarray, last: bool = False) -> np.ndarray:
-    """``[[w, 0], [b, 1]]``: the product of ``[x, 1]`` is ``[x w + b, 1]`` (``last``: without the
-    constant unit)."""
-    r, c = w.shape
-    out = np.zeros((r + 1, c + (not last)), dtype=np.float32)
-    out[:r, :c], out[r, :c] = w, b
-    if not last:
-        out[r, c] = 1.0
-    return out
 
 
 def _block_diagonal(w: np.ndarray) -> np.ndarray:

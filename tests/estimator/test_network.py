@@ -1,4 +1,4 @@
-"""The estimator's three evaluation paths agree: blocks on threads (``estimate``), the members'
+"""The estimator's three evaluation paths agree: blocks of states (``estimate``), the members'
 ends of feature rows (``ends`` + ``summarise``) and one state (``estimate_one``); each refuses a
 bad state in one line."""
 
@@ -30,7 +30,7 @@ def _states(est, n: int, seed: int = 0) -> dict:
     }  # fmt: skip
 
 
-def test_blocks_on_threads_equal_one_pass_and_single_states(est):
+def test_blocks_equal_one_pass_and_single_states(est):
     s = _states(est, 2 * CHUNK + 7)  # three blocks, the last one short
     batch = est.estimate(**s)
     x = features(est.layout, **s)
@@ -52,7 +52,7 @@ def test_blocks_on_threads_equal_one_pass_and_single_states(est):
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
 def test_a_non_finite_state_is_refused_on_every_path(est, bad):
     s = _states(est, CHUNK + 1)
-    s["qvel"][CHUNK, 3] = bad  # in the second block: raised from its thread
+    s["qvel"][CHUNK, 3] = bad  # in the second block
     with pytest.raises(ValueError, match="non-finite"):
         est.estimate(**s)
     one = {k: v[CHUNK] for k, v in s.items()}
