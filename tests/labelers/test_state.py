@@ -130,6 +130,13 @@ def test_label_command_writes_margins_and_refuses_bad_states(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "state 0" in err and "qpos of 1" in err
     assert not out2.exists()
+    spent = tmp_path / "spent.parquet"
+    assert main(["label", "--model", "lip", "--states", str(states), "--out", str(spent),
+                 "--max-solve-s", "1e-6", "--json"]) == 0  # fmt: skip
+    row = pq.read_table(spent).to_pylist()[0]
+    assert (row["status_min"], row["status_max"], row["balanced"]) == ("max_time", "max_time", None)
+    assert main(["label", "--model", "lip", "--states", str(states), "--max-solve-s", "0"]) == 2
+    assert "max_solve_s must be > 0" in capsys.readouterr().err
 
 
 def test_the_grid_starts_from_the_env_s_own_lean():
