@@ -151,13 +151,18 @@ class Estimator:
             out[:, a : a + CHUNK] = self._forward(xa) + xcom_ends(self.layout, xa)
         return out
 
+    def logit(self, margin: np.ndarray, spread: np.ndarray) -> np.ndarray:
+        """The calibrated logit of ``balanced``, ``m / sqrt((a s)^2 + b^2)``, of the ensemble's
+        mean margin and spread."""
+        return margin / np.sqrt((self.a * spread) ** 2 + self.b**2)
+
     def summarise(self, ends: np.ndarray, com_vel_x: np.ndarray) -> dict[str, np.ndarray]:
         """The estimate from the members' ends ``(members, ..., 2)`` (module docstring)."""
         lo, hi = ends[..., 0], ends[..., 1]
         margins = np.minimum(lo, hi)
         mu, spread = margins.mean(axis=0), margins.std(axis=0)
         d_lo, d_hi = lo.mean(axis=0), hi.mean(axis=0)
-        p = 0.5 + 0.5 * np.tanh(0.5 * mu / np.sqrt((self.a * spread) ** 2 + self.b**2))
+        p = 0.5 + 0.5 * np.tanh(0.5 * self.logit(mu, spread))
         speed = np.abs(np.asarray(com_vel_x, dtype=mu.dtype))
         moving = speed > 1e-9
         with np.errstate(divide="ignore", invalid="ignore"):

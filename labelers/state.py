@@ -154,9 +154,7 @@ class StateLabeler:
             )
         self.profile = getattr(self.base, "profile", contact_profile(profile))
         self.options = {**transcription_options(model), **STATE_TRANSCRIPTION.get(self.family, {})}
-        if max_solve_s is not None:
-            if not max_solve_s > 0:
-                raise ValueError(f"max_solve_s must be > 0 s, got {max_solve_s}")
+        if check_solve_budget(max_solve_s) is not None:
             ipopt = {**self.options.get("ipopt", {}), "ipopt.max_cpu_time": float(max_solve_s)}
             self.options["ipopt"] = ipopt
         self._transcriptions: dict[tuple[str, float], Transcription] = {}
@@ -384,6 +382,13 @@ class StateLabeler:
             f = POLISH * res.objective_velocity / duration
             res = _spent(self._solve(tr, r0, rd0, 0.0, (1.0, 1.0), (f, f), res.w), res)
         return res
+
+
+def check_solve_budget(max_solve_s: float | None) -> float | None:
+    """``max_solve_s`` (None: no budget), or a one-line ValueError unless it is > 0 s."""
+    if max_solve_s is not None and not max_solve_s > 0:
+        raise ValueError(f"max_solve_s must be > 0 s, got {max_solve_s}")
+    return max_solve_s
 
 
 def _spent(res: PointResult, before: PointResult) -> PointResult:

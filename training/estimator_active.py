@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bobgym.estimator.features import com_state, features
+from bobgym.estimator.features import com_state
 from bobgym.estimator.network import Estimator
 
 
@@ -22,9 +22,8 @@ def acquisition(est: Estimator, model, rows: list[dict]) -> np.ndarray:
     qpos = np.array([r["qpos"] for r in rows], dtype=float)
     qvel = np.array([r["qvel"] for r in rows], dtype=float)
     c = com_state(model, qpos, qvel)
-    x = features(est.layout, qpos, qvel, c[:, :2], c[:, 2:], np.array([r["mode"] for r in rows]))
-    e = est.summarise(est.ends(x), c[:, 2])
-    return np.abs(e["margin"]) / np.sqrt((est.a * e["margin_spread"]) ** 2 + est.b**2)
+    e = est.estimate(qpos, qvel, c[:, :2], c[:, 2:], np.array([r["mode"] for r in rows]))
+    return np.abs(est.logit(e["margin"], e["margin_spread"]))
 
 
 def select(pool: list[dict], k: int) -> list[dict]:

@@ -65,8 +65,9 @@ class RunConfig:
         if self.active < 0 or self.active_episodes < 1:
             raise ValueError(f"active needs k >= 0 states from >= 1 episodes, got "
                              f"{self.active} from {self.active_episodes}")  # fmt: skip
-        if self.max_solve_s is not None and not self.max_solve_s > 0:
-            raise ValueError(f"max_solve_s must be > 0 s, got {self.max_solve_s}")
+        from bobgym.labelers.state import check_solve_budget
+
+        check_solve_budget(self.max_solve_s)  # before any stage runs
 
     @property
     def work_dir(self) -> Path:
@@ -137,8 +138,8 @@ def _stage_active(cfg: RunConfig, env_id: str, est: Estimator, mj, quiet: bool) 
                          "remove it and labels_active.parquet")  # fmt: skip
     rows = select(pq.read_table(pool_path).to_pylist(), cfg.active)
     write_states(cfg.work_dir / "states_active.parquet", rows)
-    counts = {**counts, "pool": counts.pop("states"), "states": len(rows),
-              "chains": len({r["chain"] for r in rows})}  # fmt: skip
+    pool_states = counts["states"]  # collect's count: the pool's
+    counts.update(pool=pool_states, states=len(rows), chains=len({r["chain"] for r in rows}))
     if not quiet:
         print(f"states active: {counts}")
     return {"states": counts, "labels": _stage_labels(cfg, quiet, ("active",))["active"]}
