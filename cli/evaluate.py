@@ -17,7 +17,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--agent",
         required=True,
-        help="pretrained, baseline, or a run directory / model zip (a pickle: trusted files only)",
+        help="pretrained, baseline, expert (the labeler's plans tracked: slow), or a run "
+        "directory / model zip (a pickle: trusted files only)",
     )
     p.add_argument(
         "--push",
@@ -31,6 +32,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="BoB dataset for the secondary scores (default runs/<model>.parquet if present)",
     )
+    p.add_argument(
+        "--every",
+        type=int,
+        default=1,
+        help="score every N-th point of each direction, counted from the home posture (a cheaper "
+        "subset for slow agents; compare agents on the same N)",
+    )
     p.add_argument("--workers", type=int, default=1, help="processes")
     p.add_argument("--plot", type=Path, default=None, help="figure of the trials (PNG)")
     p.add_argument("--trials", type=Path, default=None, help="write every trial as JSON lines")
@@ -43,9 +51,10 @@ def run(args: argparse.Namespace) -> int:
 
     from bobgym.cli import print_result
     from bobgym.evaluation.scoring import env_factory, evaluate, find_region, load_push, trial_rows
+    from bobgym.labelers.push_boundary import thinned
     from bobgym.training.agents import AgentSpec
 
-    boundary = load_push(args.env, args.push)
+    boundary = thinned(load_push(args.env, args.push), args.every)
     region = find_region(args.env, args.bob)
     make_env = env_factory(args.env, boundary)
     agent = AgentSpec(args.agent, args.env)

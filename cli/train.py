@@ -11,13 +11,20 @@ from bobgym.training.config import ALGOS
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register the ``train`` sub-command."""
-    p = subparsers.add_parser("train", help="train a policy (PPO or SAC) on a bobgym env")
+    p = subparsers.add_parser(
+        "train", help="train a policy (PPO or SAC, or distil the expert: dagger) on a bobgym env"
+    )
     p.add_argument(
         "--env",
         required=True,
         help=f"env id: {', '.join(catalogue.env_ids())} (or any with hyperparameters)",
     )
-    p.add_argument("--algo", required=True, help=" or ".join(ALGOS))
+    p.add_argument(
+        "--algo",
+        required=True,
+        help=f"{', '.join(ALGOS)} or dagger (the expert distilled: behaviour cloning, then "
+        "DAgger; whole-body standing envs)",
+    )
     p.add_argument("--timesteps", type=int, default=None, help="total env steps (default: YAML)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
@@ -34,6 +41,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--eval-freq", type=int, default=25_000, help="env steps between evaluations")
     p.add_argument("--save-freq", type=int, default=50_000, help="env steps between checkpoints")
     p.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation")
+    p.add_argument(
+        "--iterations", type=int, default=3, help="dagger: iterations (the first is cloning)"
+    )
+    p.add_argument("--episodes", type=int, default=100, help="dagger: episodes per iteration")
+    p.add_argument("--workers", type=int, default=1, help="dagger: processes collecting episodes")
+    p.add_argument("--backend", default="local", help="dagger: local processes or ray")
+    p.add_argument(
+        "--push", type=Path, default=None, help="dagger: push-protocol boundary (default runs/)"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -50,10 +66,41 @@ def command_line(args: argparse.Namespace) -> list[str]:
     return words + (["--resume"] if args.resume else [])
 
 
+def dagger_command(args: argparse.Namespace) -> list[str]:
+    """The ``bobgym train --algo dagger`` command with every setting spelled out."""
+    words = ["bobgym", "train", "--env", args.env, "--algo", "dagger", "--seed", str(args.seed),
+             "--iterations", str(args.iterations), "--episodes", str(args.episodes),
+             "--workers", str(args.workers), "--out", str(args.out)]  # fmt: skip
+    return words + (["--push", str(args.push)] if args.push else [])
+
+
+def run_dagger(args: argparse.Namespace) -> int:
+    from bobgym.cli import print_result
+    from bobgym.training.distill import distill
+
+    if args.out is None:
+        args.out = Path("runs/train") / f"dagger_{args.env}_s{args.seed}"
+    record = distill(
+        args.env, args.out, iterations=args.iterations, episodes_per_iteration=args.episodes,
+        seed=args.seed, workers=args.workers, push=args.push, backend=args.backend,
+        progress=not (args.no_progress or args.json), command=dagger_command(args),
+    )  # fmt: skip
+    lines = [f"dagger on {args.env}: {len(record['iterations'])} iterations in {args.out}"]
+    lines += [
+        f"  iteration {it['iteration']}: {it['episodes']} episodes ({it['recovered']} recovered), "
+        f"{it['samples']} samples, fit R^2 {it['r2']:.3f}"
+        for it in record["iterations"]
+    ]
+    print_result(record, args.json, "\n".join(lines))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     from bobgym.cli import print_result
     from bobgym.training.train import train
 
+    if args.algo == "dagger":
+        return run_dagger(args)
     record = train(
         env_id=args.env,
         algo=args.algo,

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
@@ -282,6 +282,20 @@ def run_push(
         "median_solve_s": float(np.median([r["solve_s"] for r in rows])) if rows else None,
         "points": [{k: r[k] for k in ("x", "lean", "direction", "value", "status")} for r in rows],
     }  # fmt: skip
+
+
+def thinned(boundary: PushBoundary, every: int) -> PushBoundary:
+    """``boundary`` with every ``every``-th point of each direction, counted both ways from the
+    one nearest the home posture (lean 0)."""
+    if every < 1:
+        raise ValueError(f"every must be >= 1, got {every}")
+    keep = set()
+    for d in (1, -1):
+        leg = [p for p in boundary.points if p.direction == d]
+        if leg:
+            home = min(range(len(leg)), key=lambda i: abs(leg[i].lean))
+            keep |= {id(p) for i, p in enumerate(leg) if (i - home) % every == 0}
+    return replace(boundary, points=tuple(p for p in boundary.points if id(p) in keep))
 
 
 def load_push_trajectories(path: Path, model: str) -> dict[tuple[float, int], list[float]]:

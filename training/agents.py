@@ -1,4 +1,5 @@
-"""Agents to evaluate: the baseline controller, the shipped pretrained agents, or a trained run.
+"""Agents to evaluate: the baseline controller, the expert, the shipped pretrained agents, or a
+trained run.
 
 An agent is a callable ``action = agent(obs)`` on the raw observation of one env. A trained
 agent is a stable-baselines3 model zip plus its ``VecNormalize`` statistics.
@@ -148,9 +149,14 @@ def load_policy(spec: str, env_id: str, env) -> PolicyAgent:
 
 def load_agent(spec: str, env_id: str, env):
     """``baseline`` (the env's baseline policy, :func:`bobgym.catalogue.load_baseline`),
-    ``pretrained`` or a path."""
+    ``expert`` (the labeler's plans tracked, :class:`bobgym.evaluation.expert.ExpertAgent`;
+    whole-body standing envs), ``pretrained`` or a path."""
     if spec == "baseline":
         from bobgym.catalogue import load_baseline
 
         return load_baseline(env_id, env)
+    if spec == "expert":
+        from bobgym.evaluation.expert import ExpertAgent
+
+        return ExpertAgent(env)
     return load_policy(spec, env_id, env)

@@ -221,13 +221,27 @@ def test_push_dataset_loads_for_its_env(tmp_path):
         load_push("SegmentedFootStand-v0", path)
 
 
+def test_thinned_keeps_every_nth_point_from_home(tmp_path):
+    from bobgym.labelers.push_boundary import thinned
+
+    points = [(0.02 * i, -0.02 * i, d, 5.0) for d in (1, -1) for i in range(-3, 4)]
+    boundary = load_push("FlatFootStand-v0", write_push(tmp_path / "f.parquet", "flat", "trunk",
+                                                       "ankle", points))  # fmt: skip
+    assert thinned(boundary, 1) == boundary
+    kept = thinned(boundary, 3).points
+    assert sorted({round(p.lean, 2) for p in kept}) == [-0.06, 0.0, 0.06]
+    assert len(kept) == 6 and {p.direction for p in kept} == {1, -1}
+    with pytest.raises(ValueError, match="every must be >= 1"):
+        thinned(boundary, 0)
+
+
 def test_baseline_on_the_lip_from_the_command_line(tmp_path, monkeypatch, capsys):
     """The whole command on a one-point LIP boundary; no BoB in the working directory."""
     push = write_push(tmp_path / "lip.push.parquet", "lip", "com", "lip_x",
                       [(0.0, 0.0, 1, 8.0), (0.0, 0.0, -1, 6.0)])  # fmt: skip
     monkeypatch.chdir(tmp_path)
     args = ["evaluate", "--env", "LIPStand-v0", "--agent", "baseline", "--push", str(push),
-            "--trials", "trials.jsonl", "--json"]  # fmt: skip
+            "--trials", "trials.jsonl", "--every", "2", "--json"]  # fmt: skip
     assert main(args) == 0
     s = json.loads(capsys.readouterr().out)
     assert list(s) == list(SCORE_KEYS)

@@ -1,0 +1,193 @@
+"""The expert: the labeler's optimal recovery, planned on a push and tracked at the env's rate.
+
+An agent like any other (``action = expert(obs)``; :class:`ExpertAgent` is built from the env,
+``bobgym evaluate --agent expert``), but privileged: it reads the env's MuJoCo state and its
+known pulses, and it is slow (a plan takes seconds). When a pulse starts, or when the body
+drifts off its plan by more than :data:`DRIFT` (at most every :data:`REPLAN_AFTER_S`, at most
+:data:`MAX_PLANS` times an episode), it plans a recovery to upright rest from the
+current state (:meth:`~bobgym.labelers.state.StateLabeler.recover`: the env contact profile and
+torque model, the pulse's remaining force), first without margins, then with the most robust of
+:data:`~bobgym.evaluation.replay.MARGINS` that still plans; between plans it tracks with
+:class:`~bobgym.evaluation.tracking.StanceTracker`. Without a plan (none yet, or the labeler
+found no recovery) it acts as the env's baseline controller, so that it fails as gracefully as
+the baseline does.
+
+The env holds an action for ``frame_skip`` physics steps (10 ms), where the tracker was built to
+act every step (2 ms), and holding its torque tips the foot at the pulse's end. The expert
+therefore looks ahead in a copy of the physics: it runs the tracker every physics step of the
+coming control step (the motion the tracker would make), then takes the one constant torque
+whose own control step ends nearest that motion's end state (least squares on a
+finite-difference linearisation, in the mass metric, within the joints' strength): a shooting
+step on MuJoCo itself, so the held torque is judged by the env's own physics.
+"""
+
+from __future__ import annotations
+
+import time
+
+import mujoco
+import numpy as np
+
+from bobgym import catalogue
+from bobgym.evaluation.replay import MARGINS, SUBSTEPS, reference
+from bobgym.evaluation.tracking import StanceTracker
+from bobgym.labelers.ocp.transcription import spline
+from bobgym.labelers.state import Pulse, StateLabeler
+
+PLAN_MAX_ITER = 300  # IPOPT iterations of a plan
+PLAN_MAX_S = 10.0  # IPOPT CPU seconds of one solve: a plan that needs more is no plan
+DRIFT = 0.15  # max |r - r*| + 0.1 s max |rd - rd*| (stance coordinates) that asks for a re-plan
+REPLAN_AFTER_S = 0.2  # s of env time between re-plans on drift
+MAX_PLANS = 6  # per episode: a state that keeps drifting is tracked along its last plan
+FD_EPS = 1e-3  # torque step of the finite-difference linearisation, per N m of strength
+
+
+class ExpertAgent:
+    """The expert of one whole-body standing env (module docstring)."""
+
+    def __init__(self, env) -> None:
+        sim = env.unwrapped
+        self.sim, self.name = sim, sim.MODEL
+        if catalogue.model(self.name).family != catalogue.WHOLE_BODY:
+            raise ValueError(f"the expert needs a whole-body model, not {self.name!r}")
+        self.body = sim.model.body(sim._push_body).name
+        self.planners = [
+            StateLabeler(self.name, body=self.body, margins=m, torque_model=sim._torque_model,
+                         max_solve_s=PLAN_MAX_S)
+            for m in MARGINS
+        ]  # fmt: skip
+        for p in self.planners:
+            p.options["max_iter"] = PLAN_MAX_ITER
+        self.tracker = StanceTracker(self.planners[-1].base, sim.model)
+        env_id = env.spec.id if env.spec is not None else catalogue.benchmark_env(self.name)
+        self.fallback = catalogue.load_baseline(env_id, env)
+        self._scratch = mujoco.MjData(sim.model)
+        self._mass = np.zeros((sim.model.nv, sim.model.nv))
+        self._t_last = np.inf
+        self._reset()
+
+    def _reset(self) -> None:
+        self._ref = None  # (plan start time, reference times, reference samples)
+        self._pulses: set = set()  # the pulses planned for
+        self.plans, self.plan_s = 0, 0.0  # the episode's plans and their wall time
+        self.margins = None  # of the plan tracked
+        self._planned_at = -np.inf
+
+    # ----------------------------------------------------------------- planning
+    def _plan(self) -> None:
+        """A recovery from the current state under the rest of the current pulse (if any)."""
+        sim, d = self.sim, self.sim.data
+        t0 = float(d.time)
+        self._planned_at = t0
+        pulse = None
+        live = [p for p in sim.pulses if p.onset <= t0 + 1e-9 < p.end]
+        if live:
+            pulse = Pulse(sim.push_force(t0), live[0].end - t0, self.body)
+        tic = time.perf_counter()
+        self.plans += 1
+        chosen = None
+        try:
+            plain = self.planners[-1].recover(d.qpos, d.qvel, pulse)
+        except ValueError:  # the state is outside the stance the labeler plans in
+            plain = None
+        if plain is not None and plain.status == "ok":
+            for planner in self.planners:  # the most robust margins first
+                res = plain if planner is self.planners[-1] else planner.recover(
+                    d.qpos, d.qvel, pulse, w0=plain.w
+                )  # fmt: skip
+                if res.status == "ok":
+                    chosen = (planner, res)
+                    break
+        self.plan_s += time.perf_counter() - tic
+        if chosen is None:
+            return  # keep the plan tracked (or the fallback)
+        planner, res = chosen
+        tr = planner.transcription("scale", pulse.duration if pulse else 0.0)
+        nb = tr.problem.nb
+        t_ref, *ref = spline(tr.t, res.w, tr.problem.nv, SUBSTEPS)
+        self._ref = (t0, t_ref, [a[:, :nb] for a in ref])
+        self.margins = planner.margins
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The plan's ``(r*, rd*, rdd*)`` at env time ``t`` (its last sample after its end)."""
+        t0, t_ref, ref = self._ref
+        return reference(t_ref, ref, t - t0)
+
+    def drift(self) -> float:
+        """How far the state is off the plan (:data:`DRIFT`'s units)."""
+        t = float(self.sim.data.time)
+        ref = self.sample(t)
+        r, rd = self.tracker.state(self.sim.data, ref)
+        return float(np.max(np.abs(r - ref[0])) + 0.1 * np.max(np.abs(rd - ref[1])))
+
+    # ----------------------------------------------------------------- control
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        sim = self.sim
+        t = float(sim.data.time)
+        if t <= self._t_last:  # a new episode (time went back, or stood still: a reset)
+            self._reset()
+        self._t_last = t
+        new = [p for p in sim.pulses if p.onset <= t + 1e-9 < p.end and p not in self._pulses]
+        if new:
+            self._pulses.update(new)
+            self._plan()
+        elif (
+            self._ref is not None
+            and self.plans < MAX_PLANS
+            and t >= self._planned_at + REPLAN_AFTER_S
+            and self.drift() > DRIFT
+        ):
+            self._plan()
+        if self._ref is None:
+            return self.fallback(obs)
+        return sim.action_of(self._torque())
+
+    def _torque(self) -> np.ndarray:
+        """The constant torque whose control step ends nearest the tracker's (module docstring)."""
+        sim, m, s = self.sim, self.sim.model, self._scratch
+        d = sim.data
+        steps = sim.frame_skip
+        _copy(m, d, s)
+        taus = []
+        for _ in range(steps):  # the tracker every physics step, in the copy
+            t = float(s.time)
+            taus.append(self.tracker.control(s, self.sample(t), sim.push_force(t)))
+            self._step(s, taus[-1])
+        target = np.concatenate([s.qpos, s.qvel])
+        u0 = np.mean(taus, axis=0)
+        lo, hi = sim.strength.limits(d.qpos, d.qvel)
+        x0 = self._rollout(d, u0, steps)
+        jac = np.empty((len(target), m.nu))
+        for i in range(m.nu):
+            du = FD_EPS * max(1.0, abs(hi[i]))
+            u = u0.copy()
+            u[i] += du
+            jac[:, i] = (self._rollout(d, u, steps) - x0) / du
+        mujoco.mj_fullM(m, d, self._mass)  # the metric: positions by M / dt^2, velocities by M
+        w = np.zeros((len(target), len(target)))
+        h = steps * m.opt.timestep
+        w[: m.nq, : m.nq], w[m.nq :, m.nq :] = self._mass / h**2, self._mass  # nq == nv here
+        chol = np.linalg.cholesky(w + 1e-9 * np.eye(len(w)))
+        du, *_ = np.linalg.lstsq(chol.T @ jac, chol.T @ (target - x0), rcond=None)
+        return np.clip(u0 + du, lo, hi)
+
+    def _step(self, s: mujoco.MjData, tau: np.ndarray) -> None:
+        sim = self.sim
+        s.ctrl[:] = tau
+        s.xfrc_applied[:] = 0.0
+        s.xfrc_applied[sim._push_body, 0] = sim.push_force(float(s.time))
+        mujoco.mj_step(sim.model, s)
+
+    def _rollout(self, d: mujoco.MjData, tau: np.ndarray, steps: int) -> np.ndarray:
+        s = self._scratch
+        _copy(self.sim.model, d, s)
+        for _ in range(steps):
+            self._step(s, tau)
+        return np.concatenate([s.qpos, s.qvel])
+
+
+def _copy(m: mujoco.MjModel, src: mujoco.MjData, dst: mujoco.MjData) -> None:
+    dst.time = src.time
+    dst.qpos[:], dst.qvel[:], dst.act[:] = src.qpos, src.qvel, src.act
+    dst.qacc_warmstart[:] = src.qacc_warmstart
+    mujoco.mj_forward(m, dst)
