@@ -18,12 +18,25 @@ def test_the_standing_models_ship_an_estimator():
     assert {"lip", "flat"} <= set(SHIPPED)
 
 
+def _assert_close(got, want, where="metrics"):
+    """Equal structure, counts and names; floats to float32 precision (the estimator runs in
+    float32, and the BLAS's blocking, which differs between CPUs, changes the last bits)."""
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and got.keys() == want.keys(), where
+        for k in want:
+            _assert_close(got[k], want[k], f"{where}.{k}")
+    elif isinstance(want, float) and isinstance(got, float):
+        assert got == pytest.approx(want, rel=1e-4, abs=1e-6), where
+    else:
+        assert got == want, where
+
+
 @pytest.mark.parametrize("model", SHIPPED)
 def test_shipped_card_is_reproducible(model):
     est = Estimator.load(model)
     card = json.loads((artifact_dir(model) / "card.json").read_text())
     again = evaluate_artifact(est, read_heldout(artifact_dir(model) / "heldout.parquet"))
-    assert json.loads(json.dumps(again)) == card["metrics"]
+    _assert_close(json.loads(json.dumps(again)), card["metrics"])
     assert est.card["command"].startswith(f"bobgym train-estimator --model {model} ")
 
 
