@@ -7,10 +7,10 @@ drifts off its plan by more than :data:`DRIFT` (at most every :data:`REPLAN_AFTE
 :data:`MAX_PLANS` times an episode), it plans a recovery to upright rest from the
 current state (:meth:`~bobgym.labelers.state.StateLabeler.recover`: the env contact profile and
 torque model, the pulse's remaining force), first without margins, then with the most robust of
-:data:`~bobgym.evaluation.replay.MARGINS` that still plans; between plans it tracks with
-:class:`~bobgym.evaluation.tracking.StanceTracker`. Without a plan (none yet, or the labeler
-found no recovery) it acts as the env's baseline controller, so that it fails as gracefully as
-the baseline does.
+the replay's margins that still plans (:func:`~bobgym.evaluation.push_replay.plan_recovery`);
+between plans it tracks with :class:`~bobgym.evaluation.tracking.StanceTracker`. Without a
+plan (none yet, or the labeler found no recovery) it acts as the env's baseline controller, so
+that it fails as gracefully as the baseline does.
 
 The env holds an action for ``frame_skip`` physics steps (10 ms), where the tracker was built to
 act every step (2 ms), and holding its torque tips the foot at the pulse's end. The expert
@@ -29,12 +29,11 @@ import mujoco
 import numpy as np
 
 from bobgym import catalogue
-from bobgym.evaluation.replay import MARGINS, SUBSTEPS, reference
+from bobgym.evaluation.push_replay import margin_planners, plan_recovery, stance_reference
+from bobgym.evaluation.replay import reference
 from bobgym.evaluation.tracking import StanceTracker
-from bobgym.labelers.ocp.transcription import spline
-from bobgym.labelers.state import Pulse, StateLabeler
+from bobgym.labelers.state import DEFAULT_PROFILE, Pulse
 
-PLAN_MAX_ITER = 300  # IPOPT iterations of a plan
 PLAN_MAX_S = 10.0  # IPOPT CPU seconds of one solve: a plan that needs more is no plan
 DRIFT = 0.15  # max |r - r*| + 0.1 s max |rd - rd*| (stance coordinates) that asks for a re-plan
 REPLAN_AFTER_S = 0.2  # s of env time between re-plans on drift
@@ -51,13 +50,9 @@ class ExpertAgent:
         if catalogue.model(self.name).family != catalogue.WHOLE_BODY:
             raise ValueError(f"the expert needs a whole-body model, not {self.name!r}")
         self.body = sim.model.body(sim._push_body).name
-        self.planners = [
-            StateLabeler(self.name, body=self.body, margins=m, torque_model=sim._torque_model,
-                         max_solve_s=PLAN_MAX_S)
-            for m in MARGINS
-        ]  # fmt: skip
-        for p in self.planners:
-            p.options["max_iter"] = PLAN_MAX_ITER
+        self.planners = margin_planners(self.name, DEFAULT_PROFILE, self.body,
+                                        torque_model=sim._torque_model,
+                                        max_solve_s=PLAN_MAX_S)  # fmt: skip
         self.tracker = StanceTracker(self.planners[-1].base, sim.model)
         env_id = env.spec.id if env.spec is not None else catalogue.benchmark_env(self.name)
         self.fallback = catalogue.load_baseline(env_id, env)
@@ -85,27 +80,14 @@ class ExpertAgent:
             pulse = Pulse(sim.push_force(t0), live[0].end - t0, self.body)
         tic = time.perf_counter()
         self.plans += 1
-        chosen = None
         try:
-            plain = self.planners[-1].recover(d.qpos, d.qvel, pulse)
+            planner, res = plan_recovery(self.planners, d.qpos, d.qvel, pulse)
         except ValueError:  # the state is outside the stance the labeler plans in
-            plain = None
-        if plain is not None and plain.status == "ok":
-            for planner in self.planners:  # the most robust margins first
-                res = plain if planner is self.planners[-1] else planner.recover(
-                    d.qpos, d.qvel, pulse, w0=plain.w
-                )  # fmt: skip
-                if res.status == "ok":
-                    chosen = (planner, res)
-                    break
+            planner = None
         self.plan_s += time.perf_counter() - tic
-        if chosen is None:
+        if planner is None:
             return  # keep the plan tracked (or the fallback)
-        planner, res = chosen
-        tr = planner.transcription("scale", pulse.duration if pulse else 0.0)
-        nb = tr.problem.nb
-        t_ref, *ref = spline(tr.t, res.w, tr.problem.nv, SUBSTEPS)
-        self._ref = (t0, t_ref, [a[:, :nb] for a in ref])
+        self._ref = (t0, *stance_reference(planner, pulse.duration if pulse else 0.0, res.w))
         self.margins = planner.margins
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -163,12 +145,14 @@ class ExpertAgent:
             u = u0.copy()
             u[i] += du
             jac[:, i] = (self._rollout(d, u, steps) - x0) / du
-        mujoco.mj_fullM(m, d, self._mass)  # the metric: positions by M / dt^2, velocities by M
-        w = np.zeros((len(target), len(target)))
-        h = steps * m.opt.timestep
-        w[: m.nq, : m.nq], w[m.nq :, m.nq :] = self._mass / h**2, self._mass  # nq == nv here
-        chol = np.linalg.cholesky(w + 1e-9 * np.eye(len(w)))
-        du, *_ = np.linalg.lstsq(chol.T @ jac, chol.T @ (target - x0), rcond=None)
+        # the metric: positions by M / h^2, velocities by M (M = L L^T; nq == nv here)
+        mujoco.mj_fullM(m, d, self._mass)
+        root, h = np.linalg.cholesky(self._mass).T, steps * m.opt.timestep
+
+        def weigh(v: np.ndarray) -> np.ndarray:
+            return np.concatenate([root @ v[: m.nq] / h, root @ v[m.nq :]])
+
+        du, *_ = np.linalg.lstsq(weigh(jac), weigh(target - x0), rcond=None)
         return np.clip(u0 + du, lo, hi)
 
     def _step(self, s: mujoco.MjData, tau: np.ndarray) -> None:

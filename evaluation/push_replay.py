@@ -39,6 +39,38 @@ from bobgym.parallel import check_workers, map_tasks
 PLAN_MAX_ITER = 300  # IPOPT iterations of a plan (warm-started; a failing one stops early)
 
 
+def margin_planners(model: str, profile: str, body: str, **kwargs) -> list[StateLabeler]:
+    """One recovery planner per robustness margin of :data:`MARGINS` (most robust first, the
+    plain problem last), each at :data:`PLAN_MAX_ITER`; ``kwargs`` go to every
+    :class:`StateLabeler` (``torque_model``, ``max_solve_s``)."""
+    planners = [StateLabeler(model, profile, body=body, margins=m, **kwargs) for m in MARGINS]
+    for planner in planners:
+        planner.options["max_iter"] = PLAN_MAX_ITER
+    return planners
+
+
+def plan_recovery(planners: list[StateLabeler], qpos, qvel, pulse, w0=None):
+    """``(planner, result)`` of the most robust plan from the state: the plain problem first
+    (from ``w0``; where it has no recovery no margin has one), then each margin, most robust
+    first, warm-started from the plain plan; ``(None, plain result)`` where none plans."""
+    plain = planners[-1].recover(qpos, qvel, pulse, w0=w0)
+    if plain.status != "ok":
+        return None, plain
+    for planner in planners[:-1]:
+        res = planner.recover(qpos, qvel, pulse, w0=plain.w)
+        if res.status == "ok":
+            return planner, res
+    return planners[-1], plain
+
+
+def stance_reference(planner: StateLabeler, duration: float, w) -> tuple[np.ndarray, list]:
+    """A recovery's decision vector ``w`` (its pulse ``duration`` s) as the tracker's reference:
+    sample times and the stance coordinates' ``(r, rd, rdd)`` there."""
+    tr = planner.transcription("scale", duration)
+    t_ref, *ref = spline(tr.t, w, tr.problem.nv, SUBSTEPS)
+    return t_ref, [a[:, : tr.problem.nb] for a in ref]
+
+
 @dataclass(frozen=True)
 class PushOutcome:
     """One replay: ``reason`` None when it recovered; ``margins`` of the plan tracked."""
@@ -82,12 +114,7 @@ class PushReplayer:
             **kwargs,
         )
         self.sim = self.env.unwrapped
-        self.planners = [
-            StateLabeler(model, boundary.profile, body=boundary.body, margins=m, **kwargs)
-            for m in MARGINS
-        ]
-        for planner in self.planners:  # warm from the J* optimum, a plan converges in far fewer
-            planner.options["max_iter"] = PLAN_MAX_ITER
+        self.planners = margin_planners(model, boundary.profile, boundary.body, **kwargs)
         self.tracker = StanceTracker(self.planners[-1].base, self.sim.model)
         self._root_z = int(self.sim.model.joint(ROOT[1]).qposadr[0])
 
@@ -109,35 +136,17 @@ class PushReplayer:
             return PushOutcome(point.x, point.direction, fraction, impulse, reason, margins, state)
 
         pulse = Pulse(point.direction * force, b.duration, b.body)
-        plan, margins = None, None
         w0 = self.trajectories.get((round(point.x, 4), point.direction))
         w0 = None if w0 is None else np.asarray(w0)
-        # the plain problem first: where it has no recovery no margin has one; where it has,
-        # the most robust margin that still plans, each warm-started from the plain plan
-        res = self.planners[-1].recover(qpos, qvel, pulse, w0=w0)
-        if res.status == "ok":
-            plain = res
-            for m_, planner in zip(MARGINS, self.planners):
-                res = (
-                    plain
-                    if planner is self.planners[-1]
-                    else planner.recover(qpos, qvel, pulse, w0=plain.w)
-                )
-                if res.status == "ok":
-                    plan, margins, tr = res, m_, planner.transcription("scale", b.duration)
-                    break
-        if plan is None and w0 is None:
+        planner, res = plan_recovery(self.planners, qpos, qvel, pulse, w0)
+        margins = None if planner is None else planner.margins
+        if planner is None and w0 is None:
             return outcome(f"no plan at any margin ({res.status})")
-        if plan is None:  # the state at the pulse's end along the J* optimum (cross-check)
-            tr = self.planners[-1].transcription("scale", b.duration)
-            nb = tr.problem.nb
-            t_ref, *ref = spline(tr.t, w0, tr.problem.nv, SUBSTEPS)
-            ref = [a[:, :nb] for a in ref]
+        if planner is None:  # the state at the pulse's end along the J* optimum (cross-check)
+            t_ref, ref = stance_reference(self.planners[-1], b.duration, w0)
             steps = int(round(b.duration / m.opt.timestep))
         else:
-            nb = tr.problem.nb
-            t_ref, *ref = spline(tr.t, plan.w, tr.problem.nv, SUBSTEPS)
-            ref = [a[:, :nb] for a in ref]
+            t_ref, ref = stance_reference(planner, b.duration, res.w)
             steps = int(round((t_ref[-1] + HOLD_S) / m.opt.timestep))
         d.qpos[self._root_z] -= PRELOAD
         mujoco.mj_forward(m, d)
@@ -158,7 +167,7 @@ class PushReplayer:
             # one-step contact chatter between two is no stance change to it either
             judged = (k + 1) % sim.frame_skip == 0
             termination = sim.termination(state) if judged else None
-            if plan is None and (post or termination is not None):
+            if planner is None and (post or termination is not None):
                 during = f"; along the J* optimum: {termination}" if termination else ""
                 return outcome(f"no plan at any margin ({res.status}){during}")
             if termination is not None:

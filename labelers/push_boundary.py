@@ -289,13 +289,13 @@ def thinned(boundary: PushBoundary, every: int) -> PushBoundary:
     one nearest the home posture (lean 0)."""
     if every < 1:
         raise ValueError(f"every must be >= 1, got {every}")
-    keep = set()
+    keep = []
     for d in (1, -1):
         leg = [p for p in boundary.points if p.direction == d]
         if leg:
             home = min(range(len(leg)), key=lambda i: abs(leg[i].lean))
-            keep |= {id(p) for i, p in enumerate(leg) if (i - home) % every == 0}
-    return replace(boundary, points=tuple(p for p in boundary.points if id(p) in keep))
+            keep += leg[home % every :: every]
+    return replace(boundary, points=tuple(p for p in boundary.points if p in keep))
 
 
 def load_push_trajectories(path: Path, model: str) -> dict[tuple[float, int], list[float]]:
