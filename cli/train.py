@@ -37,6 +37,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="run directory (default runs/train/<algo>_<env>_s<seed>)",
     )
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    p.add_argument(
+        "--init-from",
+        type=Path,
+        default=None,
+        help="ppo: fine-tune the policy of this run directory (e.g. a dagger student)",
+    )
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: YAML)")
     p.add_argument("--eval-freq", type=int, default=25_000, help="env steps between evaluations")
     p.add_argument("--save-freq", type=int, default=50_000, help="env steps between checkpoints")
@@ -47,6 +53,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=int, default=100, help="dagger: episodes per iteration")
     p.add_argument("--workers", type=int, default=1, help="dagger: processes collecting episodes")
     p.add_argument("--backend", default="local", help="dagger: local processes or ray")
+    p.add_argument(
+        "--noise",
+        type=float,
+        default=None,
+        help="dagger: std of the noise on the expert's executed actions (default 0.03)",
+    )
     p.add_argument(
         "--push", type=Path, default=None, help="dagger: push-protocol boundary (default runs/)"
     )
@@ -59,7 +71,7 @@ def command_line(args: argparse.Namespace) -> list[str]:
     """The ``bobgym train`` command with every setting spelled out (recorded in run.json)."""
     words = ["bobgym", "train", "--env", args.env, "--algo", args.algo, "--seed", str(args.seed)]
     for flag in ("timesteps", "hyperparams", "out", "n_envs", "eval_freq", "save_freq",
-                 "eval_episodes"):  # fmt: skip
+                 "eval_episodes", "init_from"):  # fmt: skip
         value = getattr(args, flag)
         if value is not None:
             words += [f"--{flag.replace('_', '-')}", str(value)]
@@ -71,6 +83,7 @@ def dagger_command(args: argparse.Namespace) -> list[str]:
     words = ["bobgym", "train", "--env", args.env, "--algo", "dagger", "--seed", str(args.seed),
              "--iterations", str(args.iterations), "--episodes", str(args.episodes),
              "--workers", str(args.workers), "--out", str(args.out)]  # fmt: skip
+    words += ["--noise", str(args.noise)] if args.noise is not None else []
     return words + (["--push", str(args.push)] if args.push else [])
 
 
@@ -80,10 +93,11 @@ def run_dagger(args: argparse.Namespace) -> int:
 
     if args.out is None:
         args.out = Path("runs/train") / f"dagger_{args.env}_s{args.seed}"
+    noise = {} if args.noise is None else {"noise": args.noise}
     record = distill(
         args.env, args.out, iterations=args.iterations, episodes_per_iteration=args.episodes,
         seed=args.seed, workers=args.workers, push=args.push, backend=args.backend,
-        progress=not (args.no_progress or args.json), command=dagger_command(args),
+        progress=not (args.no_progress or args.json), command=dagger_command(args), **noise,
     )  # fmt: skip
     lines = [f"dagger on {args.env}: {len(record['iterations'])} iterations in {args.out}"]
     lines += [
@@ -115,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
         eval_episodes=args.eval_episodes,
         progress=not (args.no_progress or args.json),
         command=command_line(args),
+        init_from=args.init_from,
     )
     last = record["sessions"][-1]
     human = (

@@ -36,6 +36,32 @@ class SaveNormalization(BaseCallback):
         return True
 
 
+class CriticWarmup(BaseCallback):
+    """Fine-tuning: the actor (policy layers, action head, action noise) is frozen for the first
+    ``steps`` env steps, so that PPO's first updates follow a value function fit to the start
+    policy, not a random one (a random critic's advantages undid a distilled student)."""
+
+    def __init__(self, steps: int):
+        super().__init__()
+        self.steps = steps
+
+    def _actor(self) -> list:
+        p = self.model.policy
+        return [*p.mlp_extractor.policy_net.parameters(), *p.action_net.parameters(), p.log_std]
+
+    def _freeze(self, frozen: bool) -> None:
+        for tensor in self._actor():
+            tensor.requires_grad_(not frozen)
+
+    def _on_training_start(self) -> None:
+        self._freeze(self.model.num_timesteps < self.steps)
+
+    def _on_step(self) -> bool:
+        if self.model.num_timesteps >= self.steps:
+            self._freeze(False)
+        return True
+
+
 def callbacks(
     run_dir: Path,
     algo: str,
@@ -44,9 +70,10 @@ def callbacks(
     eval_freq: int,
     save_freq: int,
     eval_episodes: int,
+    critic_warmup: int = 0,
 ) -> list[BaseCallback]:
     """Checkpoints every ``save_freq`` and evaluations every ``eval_freq`` env steps (over all
-    ``n_envs``) into ``run_dir``."""
+    ``n_envs``) into ``run_dir``; a frozen actor for the first ``critic_warmup`` steps."""
     checkpoint = PrunedCheckpoint(
         save_freq=max(save_freq // n_envs, 1),
         save_path=str(run_dir / "checkpoints"),
@@ -63,4 +90,4 @@ def callbacks(
         deterministic=True,
         verbose=0,
     )
-    return [checkpoint, evaluation]
+    return [checkpoint, evaluation] + ([CriticWarmup(critic_warmup)] if critic_warmup else [])

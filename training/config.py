@@ -2,7 +2,8 @@
 
 Each file maps an env id to its settings. The special keys are ``n_envs``, ``n_timesteps``,
 ``policy``, ``normalize`` (``true``/``false`` or ``VecNormalize`` keyword arguments; its reward
-discount is the algorithm's ``gamma``, as in rl-zoo3), ``env_kwargs`` and ``policy_kwargs``;
+discount is the algorithm's ``gamma``, as in rl-zoo3), ``env_kwargs``, ``policy_kwargs`` and
+``critic_warmup`` (env steps with the actor frozen, for a fine-tune: ours, not rl-zoo3's);
 every other key is a keyword argument of the algorithm. Two rl-zoo3 conventions are kept:
 ``"lin_<value>"`` is a schedule decaying linearly to 0, and ``policy_kwargs.activation_fn`` names
 a ``torch.nn`` activation (:data:`ACTIVATIONS`). Unlike rl-zoo3, nothing is evaluated as Python:
@@ -23,7 +24,8 @@ ALGOS = ("ppo", "sac")
 SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
 #: ``policy_kwargs.activation_fn`` names and their ``torch.nn`` classes
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
-SPECIAL = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "policy_kwargs")
+SPECIAL = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "policy_kwargs",
+           "critic_warmup")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,7 @@ class Hyperparams:
     env_kwargs: dict = field(default_factory=dict)
     policy_kwargs: dict = field(default_factory=dict)
     algo_kwargs: dict = field(default_factory=dict)
+    critic_warmup: int = 0  # env steps with the actor frozen (a fine-tune's critic learns first)
     raw: dict = field(default_factory=dict)  # the YAML entry as written (saved in the run dir)
 
 
@@ -107,6 +110,7 @@ def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> Hyperp
         env_kwargs=_mapping(entry.get("env_kwargs"), "env_kwargs", path),
         policy_kwargs=_policy_kwargs(_mapping(entry.get("policy_kwargs"), "policy_kwargs", path)),
         algo_kwargs=algo_kwargs,
+        critic_warmup=_count(entry.get("critic_warmup", 0), "critic_warmup", path),
         raw=dict(entry),
     )
 
@@ -119,6 +123,10 @@ def _positive_int(value, name: str, path: Path) -> int:
     if number != int(number) or number < 1:
         raise ValueError(f"{path}: {name} must be a positive integer, got {value!r}")
     return int(number)
+
+
+def _count(value, name: str, path: Path) -> int:
+    return 0 if value == 0 else _positive_int(value, name, path)
 
 
 def _mapping(value, name: str, path: Path) -> dict:

@@ -8,8 +8,13 @@ architecture from ``hyperparams/ppo.yml``) whose deterministic action imitates t
 - **Episodes.** Each is one push of the protocol: a boundary point's lean and direction
   (``runs/<model>.push.parquet``), an impulse ``f J*`` with ``f`` uniform in :data:`FRACTIONS`
   (beyond J*, so that the student also meets the expert's fallback where no recovery exists),
-  the boundary's pulse on its body from t = 0, until upright rest, a termination or
-  :data:`HORIZON_S` s. Every draw comes from a generator seeded by (seed, iteration, episode).
+  the boundary's pulse on its body from t = 0, until :data:`HOLD_S` s after upright rest, a
+  termination or :data:`HORIZON_S` s. Every draw comes from a generator seeded by (seed,
+  iteration, episode).
+- **Noise.** Where the expert acts, the env gets its action plus Gaussian noise of std
+  ``noise`` (default :data:`NOISE`, the size of the student's errors), while the label stays the
+  clean action: the data then shows the expert correcting the errors a student makes (DART,
+  Laskey et al. 2017). The ``executed`` column holds what the env got.
 - **Iterations.** Iteration 0 is behaviour cloning: the expert acts. In iteration ``k > 0`` the
   student of iteration ``k - 1`` acts, except at a fraction ``BETA ** k`` of the steps (drawn per
   step) where the expert does; the expert runs alongside every step (it keeps or re-plans its
@@ -18,9 +23,10 @@ architecture from ``hyperparams/ppo.yml``) whose deterministic action imitates t
 - **Files** (the run directory): ``data/iter<k>/ep<n>.parquet`` (one per episode, written
   atomically by this process: the observations, the expert's actions, who acted, the push and
   the outcome, the model hash), ``iter<k>/`` (that iteration's student: ``model.zip``,
-  ``vecnormalize.pkl``), and ``model.zip``, ``vecnormalize.pkl``, ``run.json`` of the latest, so
-  that ``bobgym evaluate --agent RUN_DIR`` and ``load_agent`` take it like any PPO run. A resumed
-  run skips the episodes and students that exist: a killed run loses nothing it had written.
+  ``vecnormalize.pkl``, ``run.json`` as it stood) and the latest's three files at the top, so
+  that ``bobgym evaluate --agent RUN_DIR`` and ``load_agent`` take it (or any ``iter<k>``) like
+  a PPO run, and ``bobgym train --algo ppo --init-from`` fine-tunes it. A resumed run skips the
+  episodes and students that exist: a killed run loses nothing it had written.
 """
 
 from __future__ import annotations
@@ -36,15 +42,18 @@ import pyarrow.parquet as pq
 
 from bobgym.parallel import check_workers, map_tasks
 
-FRACTIONS = (0.2, 1.3)  # the default range of J / J* of the episodes' pushes
+FRACTIONS = (0.0, 1.3)  # the default range of J / J* of the episodes' pushes
 HORIZON_S = 3.0  # s, the longest episode
+HOLD_S = 1.0  # s an episode goes on at upright rest: the student must also learn to stand still
+NOISE = 0.03  # std of the noise added to the expert's executed actions (normalised units)
 BETA = 0.5  # the expert acts at BETA ** k of the steps of iteration k
 EPOCHS = 40  # passes over the data per student fit
 BATCH = 256
 LEARNING_RATE = 1e-3
 SCHEMA = pa.schema([
     ("step", pa.int32()), ("obs", pa.list_(pa.float64())), ("action", pa.list_(pa.float32())),
-    ("expert_acted", pa.bool_()), ("expert_planned", pa.bool_()),
+    ("executed", pa.list_(pa.float32())), ("expert_acted", pa.bool_()),
+    ("expert_planned", pa.bool_()),
 ])  # fmt: skip
 
 
@@ -59,10 +68,16 @@ class Episode:
     direction: int
     j_star: float
     impulse: float
+    noise: float = NOISE
 
 
 def episodes(
-    boundary, iteration: int, count: int, seed: int, fractions: tuple[float, float] = FRACTIONS
+    boundary,
+    iteration: int,
+    count: int,
+    seed: int,
+    fractions: tuple[float, float] = FRACTIONS,
+    noise: float = NOISE,
 ) -> list[Episode]:
     """The pushes of one iteration (module docstring), reproducible from ``seed``."""
     points = [p for p in boundary.points if p.impulse]
@@ -73,7 +88,7 @@ def episodes(
         rng = np.random.default_rng([seed, iteration, i])
         p = points[int(rng.integers(len(points)))]
         f = float(rng.uniform(*fractions))
-        out.append(Episode(iteration, i, p.x, p.lean, p.direction, p.impulse, f * p.impulse))
+        out.append(Episode(iteration, i, p.x, p.lean, p.direction, p.impulse, f * p.impulse, noise))
     return out
 
 
@@ -112,14 +127,16 @@ class Collector:
         dt = float(self.env.unwrapped.dt)
         rest = RestTracker(RestRule(), dt, info["com"][1])
         rows = {k: [] for k in SCHEMA.names}
-        termination, tic = None, time.perf_counter()
-        pulse_steps = round(self.duration / dt)
+        termination, tic, rested = None, time.perf_counter(), None
+        pulse_steps, hold_steps = round(self.duration / dt), round(HOLD_S / dt)
         for k in range(round(HORIZON_S / dt)):
             label = self.expert(obs)
             by_expert = policy is None or bool(rng.random() < beta)
-            action = label if by_expert else policy(obs)
+            action = (np.clip(label + rng.normal(0.0, episode.noise, np.shape(label)), -1, 1)
+                      if by_expert else policy(obs))  # fmt: skip
             for key, value in (("step", k), ("obs", obs.tolist()),
                                ("action", np.asarray(label, np.float32).tolist()),
+                               ("executed", np.asarray(action, np.float32).tolist()),
                                ("expert_acted", by_expert),
                                ("expert_planned", self.expert.margins is not None)):  # fmt: skip
                 rows[key].append(value)
@@ -128,7 +145,11 @@ class Collector:
                 termination = info.get("termination") or "terminated"
                 break
             if k + 1 >= pulse_steps and rest.update(info["com"], info["com_vel"]):
-                break
+                rested = k if rested is None else rested
+                if k - rested >= hold_steps:
+                    break
+            else:
+                rested = None
         return {
             "episode": episode, "rows": rows, "termination": termination,
             "recovered": termination is None and rest.at_rest, "plans": self.expert.plans,
@@ -152,7 +173,8 @@ def write_episode(run_dir: Path, result: dict, env_id: str, model: str, digest: 
     e: Episode = result["episode"]
     meta = {"env": env_id, "model": model, "model_hash": digest, "iteration": e.iteration,
             "episode": e.index, "x": e.x, "lean": e.lean, "direction": e.direction,
-            "J_star_Ns": e.j_star, "impulse_Ns": e.impulse, "recovered": result["recovered"],
+            "J_star_Ns": e.j_star, "impulse_Ns": e.impulse, "noise": e.noise,
+            "recovered": result["recovered"],
             "termination": result["termination"], "plans": result["plans"],
             "plan_s": result["plan_s"], "wall_s": result["wall_s"]}  # fmt: skip
     table = pa.table(result["rows"], schema=SCHEMA).replace_schema_metadata(
@@ -247,6 +269,7 @@ def distill(
     push: Path | None = None,
     backend: str = "local",
     fractions: tuple[float, float] = FRACTIONS,
+    noise: float = NOISE,
     progress: bool = True,
     command: list[str] | None = None,
 ) -> dict:
@@ -261,6 +284,8 @@ def distill(
     check_workers(workers)
     if iterations < 1 or episodes_per_iteration < 1:
         raise ValueError("iterations and episodes per iteration must be >= 1")
+    if not 0.0 <= noise < 1.0:
+        raise ValueError(f"the expert's action noise must be in [0, 1), got {noise}")
     boundary = load_push(env_id, push)
     model = model_of_env(env_id)
     digest = model_hash(model)
@@ -269,7 +294,7 @@ def distill(
     record = json.loads(record_path.read_text()) if record_path.exists() else None
     settings = {"iterations": iterations, "episodes_per_iteration": episodes_per_iteration,
                 "seed": seed, "fractions": list(fractions), "beta": BETA, "epochs": EPOCHS,
-                "horizon_s": HORIZON_S}  # fmt: skip
+                "horizon_s": HORIZON_S, "hold_s": HOLD_S, "noise": noise}  # fmt: skip
     if record is not None and (record.get("env") != env_id or record.get("model_hash") != digest):
         raise ValueError(f"{out} holds a run of {record.get('env')} hash "
                          f"{record.get('model_hash')}, not {env_id} {digest}")  # fmt: skip
@@ -285,7 +310,7 @@ def distill(
     done = {it["iteration"]: it for it in record["iterations"]}
     for k in range(iterations):
         student = str(out / f"iter{k - 1}") if k > 0 else None
-        todo = [e for e in episodes(boundary, k, episodes_per_iteration, seed, fractions)
+        todo = [e for e in episodes(boundary, k, episodes_per_iteration, seed, fractions, noise)
                 if not episode_path(out, e).exists()]  # fmt: skip
         map_tasks(
             _collect, [(e, student, seed) for e in todo], workers, Collector, setup_args,
@@ -304,6 +329,7 @@ def distill(
         for name in ("model.zip", "vecnormalize.pkl"):
             shutil.copy2(out / f"iter{k}" / name, out / name)
         record_path.write_text(json.dumps(record, indent=1))
+        (out / f"iter{k}" / "run.json").write_text(json.dumps(record, indent=1))
     record["sessions"].append({"command": command, "wall_s": time.perf_counter() - tic})
     record["run_dir"] = str(out)
     record_path.write_text(json.dumps(record, indent=1))

@@ -107,9 +107,11 @@ class Experiment:
         eval_freq: int = 25_000,
         save_freq: int = 50_000,
         eval_episodes: int = 5,
+        init_from: Path | None = None,
     ):
         algorithm_class(algo)
         check_env_id(env_id)
+        self.init_from = None if init_from is None else check_init_from(init_from, env_id, algo)
         self.hp = load_hyperparams(algo, env_id, hyperparams)
         for name, value in (
             ("timesteps", timesteps),
@@ -133,9 +135,12 @@ class Experiment:
         """The run's record: a new one, or (``resume``) the one in the run directory, checked to
         be a run of these settings, with its target updated by ``timesteps``."""
         if not self.record_path.exists():
-            return run_record(
+            record = run_record(
                 self.env_id, self.algo, self.seed, self.hp, self.timesteps or self.hp.n_timesteps
             )
+            if self.init_from is not None:
+                record["init_from"] = str(self.init_from)
+            return record
         if not resume:
             raise ValueError(f"{self.run_dir} already holds a run; resume it or choose another out")
         record = json.loads(self.record_path.read_text())
@@ -184,6 +189,8 @@ class Experiment:
                 policy_kwargs=self.hp.policy_kwargs or None,
                 **self.hp.algo_kwargs,
             )
+            if self.init_from is not None:
+                warm_start(model, self.init_from)
         if normalize is not None:
             kwargs = {k: v for k, v in normalize.items() if k != "norm_reward"}
             eval_env = VecNormalize(
@@ -208,7 +215,8 @@ class Experiment:
             model.learn(
                 total_timesteps=target - start,
                 callback=callbacks(self.run_dir, self.algo, eval_env, self.n_envs,
-                                   self.eval_freq, self.save_freq, self.eval_episodes),
+                                   self.eval_freq, self.save_freq, self.eval_episodes,
+                                   self.hp.critic_warmup),
                 reset_num_timesteps=new,
                 tb_log_name=self.algo,
                 progress_bar=_progress_bar(progress),
@@ -241,6 +249,43 @@ class Experiment:
         )
 
 
+def check_init_from(path: Path, env_id: str, algo: str) -> Path:
+    """A run directory to start from: a PPO ``model.zip`` (with ``vecnormalize.pkl``) of the same
+    env; a one-line ValueError otherwise."""
+    path = Path(path)
+    if algo != "ppo":
+        raise ValueError(f"--init-from starts a PPO run from a PPO policy, not a {algo} run")
+    missing = [n for n in ("model.zip", "vecnormalize.pkl", "run.json") if not (path / n).exists()]
+    if missing:
+        raise ValueError(f"--init-from {path}: no {', '.join(missing)} there")
+    source = json.loads((path / "run.json").read_text())
+    if source.get("env") != env_id or source.get("algo") != "ppo":
+        raise ValueError(f"--init-from {path}: a {source.get('algo')} run of {source.get('env')}, "
+                         f"not a ppo run of {env_id}")  # fmt: skip
+    return path
+
+
+def warm_start(model, source: Path) -> None:
+    """Fine-tuning: ``model`` takes the policy and value weights and the observation statistics
+    of the run in ``source`` (e.g. a distilled student), keeping its own action noise
+    (``log_std_init`` of its hyperparameters). The statistics are frozen (the policy was fit on
+    them: updating them with the new run's states moves its inputs, and within 20k steps that
+    tipped a distilled student's foot at every push), so are the reward's."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    weights = PPO.load(str(source / "model.zip"), device="cpu").policy.state_dict()
+    own = model.policy.state_dict()
+    shapes = {k: tuple(v.shape) for k, v in own.items() if k != "log_std"}
+    if shapes != {k: tuple(v.shape) for k, v in weights.items() if k != "log_std"}:
+        raise ValueError(f"--init-from {source}: its policy's architecture is not this run's")
+    model.policy.load_state_dict({**weights, "log_std": own["log_std"]})
+    venv = model.get_vec_normalize_env()
+    if venv is not None:
+        stats = VecNormalize.load(str(source / "vecnormalize.pkl"), venv.venv)
+        venv.obs_rms, venv.training = stats.obs_rms, False
+
+
 def _tensorboard_dir(run_dir: Path) -> str | None:
     if importlib.util.find_spec("tensorboard") is None:
         print("bobgym train: tensorboard is not installed; no TensorBoard logs", file=sys.stderr)
@@ -269,10 +314,12 @@ def train(
     eval_episodes: int = 5,
     progress: bool = True,
     command: list[str] | None = None,
+    init_from: Path | None = None,
 ) -> dict:
-    """Train (or resume) one run; returns its ``run.json`` record and ``run_dir``."""
+    """Train (or resume) one run, new or (``init_from``) fine-tuning the PPO policy of another
+    run; returns its ``run.json`` record and ``run_dir``."""
     experiment = Experiment(env_id, algo, seed, hyperparams, out, timesteps, n_envs, eval_freq,
-                            save_freq, eval_episodes)  # fmt: skip
+                            save_freq, eval_episodes, init_from)  # fmt: skip
     record = experiment.open(resume)
     if record.get("timesteps", 0) < record["target_timesteps"]:  # else finished: nothing to do
         model, eval_env, checkpoint = experiment.build(resume)

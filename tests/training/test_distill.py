@@ -17,15 +17,16 @@ ENV = "FlatFootStand-v0"
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    """Two expert episodes (cloning), then one DAgger episode, at small pushes."""
+    """Two noise-free expert episodes (cloning), then one DAgger episode with the expert's
+    actions noisy, at small pushes."""
     root = tmp_path_factory.mktemp("distill")
     push = root / "flat.push.parquet"
     run_push(PushConfig("flat", max_points=1, stop_after=1), out=push)
     out = root / "run"
     kwargs = dict(episodes_per_iteration=2, push=push, progress=False, fractions=(0.2, 0.4))
-    D.distill(ENV, out, iterations=1, **kwargs)
+    D.distill(ENV, out, iterations=1, noise=0.0, **kwargs)
     record = D.distill(ENV, out, iterations=2, episodes_per_iteration=1, push=push,
-                       progress=False, fractions=(0.2, 0.4))  # fmt: skip
+                       progress=False, fractions=(0.2, 0.4), noise=0.03)  # fmt: skip
     return out, record
 
 
@@ -41,6 +42,26 @@ def test_student_imitates_the_expert_on_its_states(run):
     error = np.mean((predicted - np.clip(actions, -1, 1)) ** 2)
     assert error < 0.1 * np.mean(np.var(actions, axis=0))  # R^2 above 0.9 on the expert's states
     assert record["iterations"][-1]["r2"] > 0.9
+    assert (out / "iter1" / "run.json").exists()  # an iteration's student is a run directory
+
+
+def test_noise_is_on_the_expert_steps_only(run):
+    """The DAgger episode's expert steps execute its label plus noise, its student steps the
+    student's own action; the labels stay clean."""
+    import pyarrow.parquet as pq
+
+    out, _ = run
+    table = pq.read_table(out / "data" / "iter1" / "ep0.parquet")
+    assert json.loads(table.schema.metadata[b"bobgym.expert_episode"])["noise"] == 0.03
+    label, executed = (np.array(table.column(c).to_pylist()) for c in ("action", "executed"))
+    by_expert = np.array(table.column("expert_acted").to_pylist())
+    assert by_expert.any() and not by_expert.all()
+    diff = np.abs(executed - np.clip(label, -1, 1))[by_expert]
+    assert 0.01 < np.sqrt(np.mean(diff**2)) < 0.05  # the noise's std, 0.03
+    env = gym.make(ENV)
+    student = load_agent(str(out / "iter0"), ENV, env)
+    obs = np.array(table.column("obs").to_pylist())[~by_expert]
+    np.testing.assert_allclose([student(o) for o in obs], executed[~by_expert], atol=1e-5)
 
 
 def test_a_resumed_run_adds_nothing_it_has(run):

@@ -97,3 +97,60 @@ def test_bad_input_is_one_line_exit_2(tmp_path, capsys, text, env, algo, message
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
+
+
+def test_init_from_starts_with_the_source_policy(tmp_path, capsys):
+    """Fine-tuning: the new run's policy acts as the source's did before it learns (the
+    source's weights and observation statistics, the new run's own action noise)."""
+    yml = tmp_path / "ppo.yml"
+    yml.write_text(TINY["ppo"])
+    args = dict(env_id="LIPStand-v0", algo="ppo", hyperparams=yml, eval_freq=64, save_freq=64,
+                eval_episodes=1, progress=False)  # fmt: skip
+    train(timesteps=128, out=tmp_path / "source", seed=1, **args)
+    tuned = train(timesteps=64, out=tmp_path / "tuned", seed=2, init_from=tmp_path / "source",
+                  **args)  # fmt: skip
+    assert tuned["init_from"] == str(tmp_path / "source")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from bobgym.training.train import warm_start
+
+    venv = VecNormalize(DummyVecEnv([lambda: make_env("LIPStand-v0", {})]))
+    fresh = PPO("MlpPolicy", venv, seed=5, policy_kwargs={"net_arch": [16]}, n_steps=64)
+    warm_start(fresh, tmp_path / "source")
+    env = make_env("LIPStand-v0", {})
+    source = load_agent(str(tmp_path / "source"), "LIPStand-v0", env)
+    obs, _ = env.reset(seed=0)
+    norm = venv.normalize_obs(obs)
+    mine = np.clip(fresh.predict(norm, deterministic=True)[0], -1, 1)
+    np.testing.assert_allclose(mine, source(obs), atol=1e-6)
+    argv = ["train", "--env", "LIPStand-v0", "--algo", "sac", "--hyperparams", str(yml),
+            "--out", str(tmp_path / "x"), "--init-from", str(tmp_path / "source")]  # fmt: skip
+    assert main(argv) == 2
+    assert "--init-from starts a PPO run" in capsys.readouterr().err
+    argv[4], argv[-1] = "ppo", str(tmp_path / "nothing")
+    assert main(argv) == 2
+    assert "no model.zip" in capsys.readouterr().err
+
+
+def test_critic_warmup_keeps_the_actor_and_trains_the_critic(tmp_path):
+    """With ``critic_warmup`` covering the whole run, the fine-tuned actor is the source's,
+    weight for weight, and only the value function has learned."""
+    import torch
+    from stable_baselines3 import PPO
+
+    source_yml, tuned_yml = tmp_path / "ppo.yml", tmp_path / "tuned.yml"
+    source_yml.write_text(TINY["ppo"])
+    tuned_yml.write_text(TINY["ppo"] + "  critic_warmup: 128\n")
+    args = dict(env_id="LIPStand-v0", algo="ppo", eval_freq=64, save_freq=64, eval_episodes=1,
+                progress=False)  # fmt: skip
+    train(timesteps=64, out=tmp_path / "source", hyperparams=source_yml, **args)
+    train(timesteps=128, out=tmp_path / "tuned", hyperparams=tuned_yml,
+          init_from=tmp_path / "source", **args)  # fmt: skip
+    before, after = (PPO.load(str(tmp_path / d / "model.zip")).policy.state_dict()
+                     for d in ("source", "tuned"))  # fmt: skip
+    actor = [k for k in after if k.startswith(("mlp_extractor.policy_net", "action_net"))]
+    critic = [k for k in after if k.startswith(("mlp_extractor.value_net", "value_net"))]
+    assert actor and critic
+    assert all(torch.equal(before[k], after[k]) for k in actor)
+    assert not all(torch.equal(before[k], after[k]) for k in critic)
