@@ -17,7 +17,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--agent",
         required=True,
-        help="pretrained, baseline, expert (the labeler's plans tracked: slow), or a run "
+        help="pretrained, distilled (the expert distilled; FlatFootStand-v0), baseline, expert "
+        "(the labeler's plans tracked: slow), or a run "
         "directory / model zip (a pickle: trusted files only)",
     )
     p.add_argument(

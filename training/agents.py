@@ -1,5 +1,6 @@
-"""Agents to evaluate: the baseline controller, the expert, the shipped pretrained agents, or a
-trained run.
+"""Agents to evaluate: the baseline controller, the expert, the shipped pretrained agents
+(``pretrained``: PPO; ``distilled``: the expert distilled and fine-tuned with PPO), or a trained
+run.
 
 An agent is a callable ``action = agent(obs)`` on the raw observation of one env. A trained
 agent is a stable-baselines3 model zip plus its ``VecNormalize`` statistics.
@@ -23,6 +24,7 @@ from bobgym.training.checkpoints import CHECKPOINT, checkpoint_file
 from bobgym.training.config import algorithm_class
 
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"
+SHIPPED = {"pretrained": "", "distilled": "distilled"}  # agent name: its folder in <env id>/
 
 
 class PolicyAgent:
@@ -51,26 +53,26 @@ class AgentSpec:
         return load_agent(self.spec, self.env_id, env)
 
 
-def pretrained_dir(env_id: str) -> Path:
-    """Where the pretrained agent of ``env_id`` is shipped (it may not exist)."""
-    return PRETRAINED_DIR / env_id
+def pretrained_dir(env_id: str, name: str = "pretrained") -> Path:
+    """Where the shipped agent ``name`` (:data:`SHIPPED`) of ``env_id`` lies (it may not exist)."""
+    return PRETRAINED_DIR / env_id / SHIPPED[name]
 
 
 def resolve(spec: str, env_id: str) -> tuple[Path, Path | None, dict | None]:
     """``(model zip, vecnormalize.pkl or None, run.json record or None)`` of an agent path."""
-    if spec == "pretrained":
-        path = pretrained_dir(env_id)
+    if spec in SHIPPED:
+        path = pretrained_dir(env_id, spec)
         if not (path / "model.zip").exists():
             raise ValueError(
-                f"no pretrained agent is shipped for {env_id}; train one with `bobgym train` and "
+                f"no {spec} agent is shipped for {env_id}; train one with `bobgym train` and "
                 "pass its run directory as the agent"
             )
     else:
         path = Path(spec)
         if not path.exists():
             raise ValueError(
-                f"agent {spec!r}: no such file or directory (use pretrained, baseline, a run "
-                "directory or a model zip)"
+                f"agent {spec!r}: no such file or directory (use pretrained, distilled, "
+                "baseline, a run directory or a model zip)"
             )
     if path.is_dir():
         model = path / "model.zip"
@@ -122,7 +124,7 @@ def algo_of(model_zip: Path, run: dict | None) -> str:
 
 
 def load_policy(spec: str, env_id: str, env) -> PolicyAgent:
-    """The trained agent named by ``spec`` (``pretrained`` or a path) for ``env``."""
+    """The trained agent named by ``spec`` (``pretrained``, ``distilled`` or a path) for ``env``."""
     model_zip, normalization, run = resolve(spec, env_id)
     check_record(run, env_id, model_zip)
     cls = algorithm_class(algo_of(model_zip, run))
@@ -150,7 +152,7 @@ def load_policy(spec: str, env_id: str, env) -> PolicyAgent:
 def load_agent(spec: str, env_id: str, env):
     """``baseline`` (the env's baseline policy, :func:`bobgym.catalogue.load_baseline`),
     ``expert`` (the labeler's plans tracked, :class:`bobgym.evaluation.expert.ExpertAgent`;
-    whole-body standing envs), ``pretrained`` or a path."""
+    whole-body standing envs), ``pretrained``, ``distilled`` or a path."""
     if spec == "baseline":
         from bobgym.catalogue import load_baseline
 

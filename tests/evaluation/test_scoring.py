@@ -15,6 +15,7 @@ from bobgym.evaluation.scoring import (
     Protocol,
     Region,
     closed_range,
+    env_factory,
     evaluate,
     load_push,
     load_region,
@@ -322,3 +323,26 @@ def test_pretrained_agent_loads_and_stands(env_id):
         obs, _, terminated, truncated, info = env.step(action)
         assert not terminated, info["termination"]
     env.close()
+
+
+def test_distilled_agent_beats_the_baseline_at_home(tmp_path):
+    """The shipped distilled agent's model card, at the home posture: it loads, and it beats the
+    baseline in coverage and in efficiency both ways (the card: 50 % and 0.61 / 0.79, against
+    30 % and 0.41 / 0.60)."""
+    from bobgym.training.agents import AgentSpec
+
+    # the home points of `bobgym bob --model flat --protocol push` (J* in N s, docs/training.md)
+    path = write_push(tmp_path / "flat.push.parquet", "flat", "trunk", "ankle",
+                      [(0.001158, 0.0, 1, 33.174922895098334),
+                       (0.001158, 0.0, -1, 18.385469130498688)])  # fmt: skip
+    boundary = load_push("FlatFootStand-v0", path)
+    make_env = env_factory("FlatFootStand-v0", boundary)
+    scores = {
+        name: evaluate("FlatFootStand-v0", name, boundary, make_env,
+                       AgentSpec(name, "FlatFootStand-v0")).scores
+        for name in ("distilled", "baseline")
+    }  # fmt: skip
+    mine, base = scores["distilled"], scores["baseline"]
+    assert mine["excess"] == 0.0 and mine["coverage"] > base["coverage"]
+    for key in ("median_efficiency_forward", "median_efficiency_backward"):
+        assert mine[key] > base[key], key
