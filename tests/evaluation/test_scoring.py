@@ -327,7 +327,7 @@ def test_pretrained_agent_loads_and_stands(env_id):
 
 def test_distilled_agent_beats_the_baseline_at_home(tmp_path):
     """The shipped distilled agent's model card, at the home posture: it loads, and it beats the
-    baseline in coverage and in efficiency both ways (the card: 50 % and 0.61 / 0.79, against
+    baseline in coverage and in efficiency both ways (the card: 50 % and 0.61 / 0.82, against
     30 % and 0.41 / 0.60)."""
     from bobgym.training.agents import AgentSpec
 
