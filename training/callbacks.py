@@ -43,21 +43,20 @@ class CriticWarmup(BaseCallback):
 
     def __init__(self, steps: int):
         super().__init__()
-        self.steps = steps
-
-    def _actor(self) -> list:
-        p = self.model.policy
-        return [*p.mlp_extractor.policy_net.parameters(), *p.action_net.parameters(), p.log_std]
+        self.steps, self.frozen = steps, False
 
     def _freeze(self, frozen: bool) -> None:
-        for tensor in self._actor():
+        p = self.model.policy
+        for tensor in (*p.mlp_extractor.policy_net.parameters(), *p.action_net.parameters(),
+                       p.log_std):  # fmt: skip
             tensor.requires_grad_(not frozen)
+        self.frozen = frozen
 
     def _on_training_start(self) -> None:
         self._freeze(self.model.num_timesteps < self.steps)
 
     def _on_step(self) -> bool:
-        if self.model.num_timesteps >= self.steps:
+        if self.frozen and self.model.num_timesteps >= self.steps:
             self._freeze(False)
         return True
 

@@ -127,7 +127,7 @@ class Collector:
         dt = float(self.env.unwrapped.dt)
         rest = RestTracker(RestRule(), dt, info["com"][1])
         rows = {k: [] for k in SCHEMA.names}
-        termination, tic, rested = None, time.perf_counter(), None
+        termination, tic = None, time.perf_counter()
         pulse_steps, hold_steps = round(self.duration / dt), round(HOLD_S / dt)
         for k in range(round(HORIZON_S / dt)):
             label = self.expert(obs)
@@ -145,11 +145,8 @@ class Collector:
                 termination = info.get("termination") or "terminated"
                 break
             if k + 1 >= pulse_steps and rest.update(info["com"], info["com_vel"]):
-                rested = k if rested is None else rested
-                if k - rested >= hold_steps:
+                if rest.still - rest.needed >= hold_steps:  # settled for HOLD_S s
                     break
-            else:
-                rested = None
         return {
             "episode": episode, "rows": rows, "termination": termination,
             "recovered": termination is None and rest.at_rest, "plans": self.expert.plans,

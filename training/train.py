@@ -250,8 +250,11 @@ class Experiment:
 
 
 def check_init_from(path: Path, env_id: str, algo: str) -> Path:
-    """A run directory to start from: a PPO ``model.zip`` (with ``vecnormalize.pkl``) of the same
-    env; a one-line ValueError otherwise."""
+    """A run directory to start from: a PPO ``model.zip`` with its ``vecnormalize.pkl`` and
+    ``run.json``, trained on this env and model (:func:`~bobgym.training.agents.check_record`);
+    a one-line ValueError otherwise."""
+    from bobgym.training.agents import algo_of, check_record
+
     path = Path(path)
     if algo != "ppo":
         raise ValueError(f"--init-from starts a PPO run from a PPO policy, not a {algo} run")
@@ -259,9 +262,9 @@ def check_init_from(path: Path, env_id: str, algo: str) -> Path:
     if missing:
         raise ValueError(f"--init-from {path}: no {', '.join(missing)} there")
     source = json.loads((path / "run.json").read_text())
-    if source.get("env") != env_id or source.get("algo") != "ppo":
-        raise ValueError(f"--init-from {path}: a {source.get('algo')} run of {source.get('env')}, "
-                         f"not a ppo run of {env_id}")  # fmt: skip
+    check_record(source, env_id, path)
+    if algo_of(path / "model.zip", source) != "ppo":
+        raise ValueError(f"--init-from {path}: not a PPO run")
     return path
 
 
