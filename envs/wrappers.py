@@ -26,7 +26,7 @@ from bobgym.models.contact_modes import FEASIBLE_MODES
 
 
 class BalanceEstimate(gym.Wrapper):
-    """Module docstring."""
+    """Adds the learned balance estimate to every ``info`` (the keys of the module docstring)."""
 
     def __init__(
         self,
@@ -64,11 +64,12 @@ class BalanceEstimate(gym.Wrapper):
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
-        return obs, {**info, **self._estimate(info)}
+        info.update(self._estimate(info))
+        return obs, info
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        info = {**info, **self._estimate(info)}
+        info.update(self._estimate(info))
         if (
             self.terminate_on_falling
             and not terminated

@@ -68,17 +68,16 @@ class Estimator:
         self._zeros1 = np.zeros((CHUNK, width), dtype=np.float32)  # ReLU's other operand
         self._zeros2 = np.zeros((m_, CHUNK, h + 1), dtype=np.float32)
         self._buffers = threading.local()  # each thread's block arrays (callers may use threads)
-        # one state: the later layers block-diagonal too (one product per layer), the last one
-        # with two more columns, the members' mean corrections of d_lo and d_hi
-        self.w2_one = _block_diagonal(self.w2)
+        # one state: the second layer one stacked product over the members (a block-diagonal
+        # matrix would be five times the bytes, and evict the env's data from the L1 cache),
+        # the last one block-diagonal with two more columns, the members' mean corrections
         w3_one = _block_diagonal(self.w3)
         self.w3_one = np.hstack([w3_one, w3_one.reshape(width, m_, 2).mean(axis=1)])
-        k = layout.nq + layout.nv
-        self._tail = slice(k, layout.size + 1)  # COM, XCoM margins, mode one-hot, constant
         self._onehot = {m: [float(m == n) for n in FEASIBLE_MODES] + [1.0] for m in FEASIBLE_MODES}
-        self._x = np.empty(n_in + 1, dtype=np.float32)
         self._h1 = np.empty(width, dtype=np.float32)
-        self._h2 = np.empty(width, dtype=np.float32)
+        self._h1_stacked = self._h1.reshape(m_, 1, h + 1)  # views of one array
+        self._h2_stacked = np.empty((m_, 1, h + 1), dtype=np.float32)
+        self._h2 = self._h2_stacked.reshape(width)
         self._out = np.empty(2 * m_ + 2, dtype=np.float32)
         self._z1 = np.zeros(width, np.float32)
 
@@ -199,30 +198,35 @@ class Estimator:
 
     def estimate_one(self, qpos, qvel, com, com_vel, mode: int) -> dict:
         """The estimate of one state as Python scalars (:meth:`estimate`'s keys but
-        ``margin_spread``): the single-state path, a few numpy calls."""
+        ``margin_spread``): the single-state path, the features one Python list and the
+        network six numpy calls."""
         lay = self.layout
         cx, cz = com.tolist() if isinstance(com, np.ndarray) else map(float, com)
-        vx = float(com_vel[0])
-        omega = math.sqrt(lay.gravity / max(cz, 1e-3))
+        vx, vz = com_vel.tolist() if isinstance(com_vel, np.ndarray) else map(float, com_vel)
+        omega = math.sqrt(lay.gravity / (cz if cz > 1e-3 else 1e-3))
         front, back = omega * (lay.toe - cx) - vx, vx - omega * (lay.heel - cx)
         onehot = self._onehot.get(mode)
         if onehot is None:
             raise ValueError(f"contact mode must be one of {FEASIBLE_MODES}")
-        x, h1, h2 = self._x, self._h1, self._h2
-        nq = lay.nq
-        if len(qpos) != nq or len(qvel) != lay.nv:
-            raise ValueError(f"a state needs qpos of {nq} and qvel of {lay.nv} values")
-        x[:nq], x[nq : self._tail.start] = qpos, qvel
-        x[self._tail] = [cx, cz, vx, float(com_vel[1]), front, back, *onehot]
-        if not math.isfinite(sum(x.tolist())):  # Python's sum: no floating-point warnings
+        row = qpos.tolist() if isinstance(qpos, np.ndarray) else [float(a) for a in qpos]
+        n_q = len(row)
+        row += qvel.tolist() if isinstance(qvel, np.ndarray) else [float(a) for a in qvel]
+        if n_q != lay.nq or len(row) != lay.nq + lay.nv:
+            raise ValueError(f"a state needs qpos of {lay.nq} and qvel of {lay.nv} values")
+        row += (cx, cz, vx, vz, front, back)
+        if not math.isfinite(sum(row)):  # Python's sum: no floating-point warnings
             raise ValueError("the state has non-finite values")
-        np.maximum(np.dot(x, self.w1, out=h1), self._z1, out=h1)
-        np.maximum(np.dot(h1, self.w2_one, out=h2), self._z1, out=h2)
+        row += onehot
+        h1, h2, zeros = self._h1, self._h2, self._z1
+        np.maximum(np.dot(np.array(row, dtype=np.float32), self.w1, out=h1), zeros, out=h1)
+        np.matmul(self._h1_stacked, self.w2, out=self._h2_stacked)
+        np.maximum(h2, zeros, out=h2)
         e = np.dot(h2, self.w3_one, out=self._out).tolist()  # corrections, then their means
         lo0, hi0 = (back, front) if vx >= 0 else (front, back)
         margins = [lo0 + a if lo0 + a < hi0 + b else hi0 + b for a, b in zip(e[0:-2:2], e[1:-2:2])]
-        mu = sum(margins) / self.members
-        spread = math.sqrt(sum([(m - mu) * (m - mu) for m in margins]) / self.members)
+        k = self.members
+        mu = sum(margins) / k
+        spread = math.sqrt(max(sum([m * m for m in margins]) / k - mu * mu, 0.0))
         d_lo, d_hi = lo0 + e[-2], hi0 + e[-1]
         p = 0.5 + 0.5 * math.tanh(0.5 * mu / math.sqrt((self.a * spread) ** 2 + self.b**2))
         speed = abs(vx)
