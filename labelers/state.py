@@ -42,9 +42,9 @@ STANCE_RATE_TOL = 0.05  # m/s: and move this fast against it (soft contacts cree
 # rad beyond a joint range still accepted (and clipped): MuJoCo's joint limits are soft, and a
 # joint pressed into its stop sits a few mrad past it (the flat baseline's knee: 2.8 mrad)
 RANGE_TOL = 0.01
-# An impulse optimum that fails the re-check between knots (the COP at a foot edge, mostly) is
-# polished: a recovery from POLISH times its impulse with the smoothness objective alone, whose
-# impulse is then J* (a lower bound by 1 %)
+# An optimum that fails the re-check between knots (the COP at a foot edge, mostly) is polished:
+# a recovery from POLISH times its impulse (a ray's end: 1 % of its scale inwards) with the
+# smoothness objective alone, whose impulse or scale is then the label (a bound within 1 %)
 POLISH = 0.99
 # m: a replay's plan (any margin) ends this far above the rest rule's least COM height: the
 # tracked posture settles a few mm off the plan's, and the optimum rides the rule's edge
@@ -343,11 +343,15 @@ class StateLabeler:
 
         def solve(sign: float, start: PointResult | None) -> PointResult:
             if start is None or start.status != "ok":
-                return self._solve(tr, r0, rd0, sign, free, (f, f), None)
-            res = self._solve(tr, r0, rd0, sign, free, (f, f), start.w, start.multipliers)
-            if res.status in FINAL:
+                res = self._solve(tr, r0, rd0, sign, free, (f, f), None)
+            else:
+                res = self._solve(tr, r0, rd0, sign, free, (f, f), start.w, start.multipliers)
+                if res.status not in FINAL:
+                    res = _spent(self._solve(tr, r0, rd0, sign, free, (f, f), None), res)
+            if res.status != "failed_check":
                 return res
-            return _spent(self._solve(tr, r0, rd0, sign, free, (f, f), None), res)
+            s = res.objective_velocity - sign * (1.0 - POLISH) * abs(res.objective_velocity)
+            return _spent(self._solve(tr, r0, rd0, 0.0, (s, s), (f, f), res.w), res)
 
         hi = solve(1.0, warm.hi if warm else None)
         lo = solve(-1.0, warm.lo if warm and warm.lo.status == "ok" else hi)
@@ -378,7 +382,7 @@ class StateLabeler:
         res = self._solve(tr, r0, rd0, float(direction), (1.0, 1.0), force, w0, lam)
         if res.status not in FINAL and warm is not None:
             res = _spent(self._solve(tr, r0, rd0, float(direction), (1.0, 1.0), force, None), res)
-        if res.status == "failed_check":  # polish: a smoother recovery from a slightly smaller push
+        if res.status == "failed_check":  # polished (POLISH)
             f = POLISH * res.objective_velocity / duration
             res = _spent(self._solve(tr, r0, rd0, 0.0, (1.0, 1.0), (f, f), res.w), res)
         return res

@@ -94,10 +94,28 @@ def _stage_states(cfg: RunConfig, env_id: str, quiet: bool) -> dict:
             if not quiet:
                 print(f"states {split}: {counts[split]}")
         else:
-            chains = pq.read_table(path, columns=["chain"])["chain"].to_pylist()
+            chains = _keep_chains(path, (cfg.chains or {}).get(split))
             counts[split] = {"states": len(chains), "chains": sorted(set(chains)),
                              "resumed": True}  # fmt: skip
     return counts
+
+
+def _keep_chains(path: Path, keep: list[int] | None) -> list[int]:
+    """The chain of each state of a collected states file, after dropping the chains not in
+    ``keep`` (None: all kept); a one-line ValueError if a kept chain is not in the file."""
+    chains = pq.read_table(path, columns=["chain"])["chain"].to_pylist()
+    if keep is None:
+        return chains
+    missing = sorted(set(keep) - set(chains))
+    if missing:
+        raise ValueError(f"{path} has no chains {missing} (delete it to collect the states again)")
+    if set(chains) <= set(keep):
+        return chains
+    from bobgym.training.estimator_data import write_states
+
+    rows = [r for r in pq.read_table(path).to_pylist() if r["chain"] in keep]
+    write_states(path, rows)
+    return [r["chain"] for r in rows]
 
 
 def _stage_labels(cfg: RunConfig, quiet: bool, splits=SPLITS) -> dict:

@@ -63,6 +63,28 @@ def test_lip_ray_margin_is_its_closed_form(lip):
     assert m.velocity_margin == pytest.approx(min(1 - m.s_min, m.s_max - 1) * v)
 
 
+def test_a_ray_end_that_fails_the_recheck_is_polished_inwards(monkeypatch):
+    """An optimum that fails the re-check gives way to a verified recovery 1 % of its scale
+    inwards (a smaller interval: the label errs towards falling), status ok."""
+    lab = StateLabeler("lip")
+    solve = lab._solve
+
+    def failing(tr, r0, rd0, sign, *args, **kwargs):
+        res = solve(tr, r0, rd0, sign, *args, **kwargs)
+        if sign != 0.0:  # the extreme's solves "fail" their re-check; the polish is real
+            res.status, res.value = "failed_check", None
+        return res
+
+    monkeypatch.setattr(lab, "_solve", failing)
+    _, w, lo, hi = _lip_constants()
+    x, v = 0.02, 0.2
+    m = lab.margin(np.array([x]), np.array([v]))
+    s_hi, s_lo = (hi - x) * w / v, (lo - x) * w / v
+    assert (m.status_min, m.status_max) == ("ok", "ok")
+    assert m.s_max == pytest.approx(0.99 * s_hi, rel=1e-3)
+    assert m.s_min == pytest.approx(s_lo + 0.01 * abs(s_lo), rel=1e-3)
+
+
 def test_lip_known_pulse_decides_a_state_at_rest(lip):
     f_star = lip_impulse(0.0, 1) / T
     inside = lip.margin(np.array([0.0]), np.array([0.0]), Pulse(0.97 * f_star, T, "com"))

@@ -21,7 +21,7 @@ from bobgym.estimator.features import FeatureLayout, com_state, xcom_ends
 from bobgym.labelers.margins import label_states
 from bobgym.models import load_model
 from bobgym.training.estimator_active import acquisition, select
-from bobgym.training.estimator_run import evaluate_artifact, read_heldout
+from bobgym.training.estimator_run import _keep_chains, evaluate_artifact, read_heldout
 from bobgym.training.estimator_set import read_rays, samples
 
 TINY = ["--episodes", "1,1,1", "--members", "2", "--hidden", "8", "--epochs", "20", "--active",
@@ -122,6 +122,17 @@ def test_a_rerun_resumes_every_stage(run_dir, capsys):
     assert all(v.get("resumed") for v in card["states"].values())
     assert card["labels"]["train"]["states"] == card["states"]["train"]["states"]
     assert (run_dir / "artifact" / "weights.npz").read_bytes() == before  # members reused
+
+
+def test_a_resumed_states_file_keeps_only_the_chains_asked_for(tmp_path):
+    path = tmp_path / "states_train.parquet"
+    rows = [{"id": i, "chain": i // 2, "qpos": [0.0], "qvel": [0.0]} for i in range(6)]
+    pq.write_table(pa.Table.from_pylist(rows), path)
+    assert _keep_chains(path, None) == [0, 0, 1, 1, 2, 2]
+    assert _keep_chains(path, [0, 2]) == [0, 0, 2, 2]
+    assert pq.read_table(path)["id"].to_pylist() == [0, 1, 4, 5]  # ids kept: they key labels
+    with pytest.raises(ValueError, match=r"has no chains \[1\]"):
+        _keep_chains(path, [1, 2])
 
 
 def test_single_and_batched_estimates_agree(run_dir):
