@@ -351,7 +351,7 @@ class StateLabeler:
             if res.status != "failed_check":
                 return res
             s = res.objective_velocity - sign * (1.0 - POLISH) * abs(res.objective_velocity)
-            return _spent(self._solve(tr, r0, rd0, 0.0, (s, s), (f, f), res.w), res)
+            return self._polish(tr, r0, rd0, res, (s, s), (f, f))
 
         hi = solve(1.0, warm.hi if warm else None)
         lo = solve(-1.0, warm.lo if warm and warm.lo.status == "ok" else hi)
@@ -382,10 +382,15 @@ class StateLabeler:
         res = self._solve(tr, r0, rd0, float(direction), (1.0, 1.0), force, w0, lam)
         if res.status not in FINAL and warm is not None:
             res = _spent(self._solve(tr, r0, rd0, float(direction), (1.0, 1.0), force, None), res)
-        if res.status == "failed_check":  # polished (POLISH)
+        if res.status == "failed_check":
             f = POLISH * res.objective_velocity / duration
-            res = _spent(self._solve(tr, r0, rd0, 0.0, (1.0, 1.0), (f, f), res.w), res)
+            res = self._polish(tr, r0, rd0, res, (1.0, 1.0), (f, f))
         return res
+
+    def _polish(self, tr, r0, rd0, res: PointResult, scale, force) -> PointResult:
+        """An optimum ``res`` that failed the re-check, polished (POLISH): a recovery with the
+        scale and force fixed a little inside it, smoothness alone, warm from it."""
+        return _spent(self._solve(tr, r0, rd0, 0.0, scale, force, res.w), res)
 
 
 def check_solve_budget(max_solve_s: float | None) -> float | None:

@@ -84,17 +84,17 @@ def _stage_states(cfg: RunConfig, env_id: str, quiet: bool) -> dict:
     counts = {}
     for split, n in zip(SPLITS, cfg.episodes):
         path = cfg.work_dir / f"states_{split}.parquet"
+        keep = (cfg.chains or {}).get(split)
         if not path.exists():
             rows, counts[split] = collect(env_id, split, n)
-            keep = (cfg.chains or {}).get(split)
-            if keep is not None:  # ids are kept: they key the labels
-                rows = [r for r in rows if r["chain"] in keep]
-                counts[split].update(states=len(rows), chains=sorted(keep))
             write_states(path, rows)
+            chains = _keep_chains(path, keep)
+            if keep is not None:
+                counts[split].update(states=len(chains), chains=sorted(keep))
             if not quiet:
                 print(f"states {split}: {counts[split]}")
         else:
-            chains = _keep_chains(path, (cfg.chains or {}).get(split))
+            chains = _keep_chains(path, keep)
             counts[split] = {"states": len(chains), "chains": sorted(set(chains)),
                              "resumed": True}  # fmt: skip
     return counts
@@ -113,7 +113,7 @@ def _keep_chains(path: Path, keep: list[int] | None) -> list[int]:
         return chains
     from bobgym.training.estimator_data import write_states
 
-    rows = [r for r in pq.read_table(path).to_pylist() if r["chain"] in keep]
+    rows = [r for r in pq.read_table(path).to_pylist() if r["chain"] in keep]  # ids kept
     write_states(path, rows)
     return [r["chain"] for r in rows]
 
