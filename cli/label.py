@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from bobgym import catalogue
@@ -25,6 +26,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="local processes, or Ray (RAY_ADDRESS names a cluster)")  # fmt: skip
     p.add_argument("--max-solve-s", type=float, default=None,
                    help="CPU-time budget per solve, s (spent: max_time, no label)")  # fmt: skip
+    p.add_argument("--trunk-pitch", type=float, default=None, metavar="DEG",
+                   help="bound the trunk pitch to +-DEG (a variant: no env has it)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -40,11 +43,14 @@ def run(args: argparse.Namespace) -> int:
     if not args.states.exists():
         raise ValueError(f"{args.states}: no such states file")
     check_workers(args.workers)
-    labeler = StateLabeler(args.model, args.profile, max_solve_s=args.max_solve_s)
+    trunk = None if args.trunk_pitch is None else math.radians(args.trunk_pitch)
+    labeler = StateLabeler(args.model, args.profile, max_solve_s=args.max_solve_s,
+                           trunk_pitch=trunk)  # fmt: skip
     check_states(labeler, read_states(args.states))  # before the progress bar shows
     with tqdm(desc=f"label {args.model}", unit="state", disable=args.json) as bar:
         result = label_states(args.model, args.states, args.out, args.workers, args.profile,
-                              bar.update, labeler, args.backend, args.max_solve_s)  # fmt: skip
+                              bar.update, labeler, args.backend, args.max_solve_s,
+                              trunk)  # fmt: skip
     f = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
     lines = [
         f"{result['states']} states of {args.model} (profile {result['profile']}): "

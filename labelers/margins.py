@@ -41,6 +41,7 @@ MARGIN_SCHEMA = pa.schema(
         ("at_rest", pa.bool_()),
         ("solve_s", pa.float64()),
         ("profile", pa.string()),
+        ("trunk_pitch", pa.float64()),  # rad: the labeler's trunk-pitch bound (null: none)
         ("model_hash", pa.string()),
         ("version", pa.string()),
     ]
@@ -95,7 +96,8 @@ def _label_chain(labeler: StateLabeler, rows: list[dict]) -> list[dict]:
             "status_min": m.status_min, "status_max": m.status_max,
             "com_velocity": m.com_velocity, "balanced": m.balanced, "margin": m.margin,
             "velocity_margin": m.velocity_margin, "at_rest": m.at_rest, "solve_s": m.solve_s,
-            "profile": labeler.profile_name, "model_hash": model_hash(labeler.name),
+            "profile": labeler.profile_name, "trunk_pitch": labeler.trunk_pitch,
+            "model_hash": model_hash(labeler.name),
             "version": ds.package_version(),
         })  # fmt: skip
     return out
@@ -116,8 +118,9 @@ def chains_of(rows: list[dict]) -> list[list[dict]]:
     return list(groups.values())
 
 
-def _done(out: Path, model: str, profile: str) -> dict[int, dict]:
-    """Rows already labelled in ``out`` and its parts (for the same model hash and profile)."""
+def _done(out: Path, labeler: StateLabeler) -> dict[int, dict]:
+    """Rows already labelled in ``out`` and its parts (by the same model hash, contact profile
+    and trunk-pitch bound as ``labeler``)."""
     from bobgym.models import model_hash
 
     rows = []
@@ -127,9 +130,13 @@ def _done(out: Path, model: str, profile: str) -> dict[int, dict]:
     if parts.exists():
         for f in sorted(parts.glob("*.parquet")):
             rows += pq.read_table(f).to_pylist()
+    ours = (labeler.name, model_hash(labeler.name), labeler.profile_name, labeler.trunk_pitch)
     for r in rows:
-        if (r["model"], r["model_hash"], r["profile"]) != (model, model_hash(model), profile):
-            raise ValueError(f"{out}: rows of another model, hash or profile; use another --out")
+        if (r["model"], r["model_hash"], r["profile"], r.get("trunk_pitch")) != ours:
+            raise ValueError(
+                f"{out}: rows of another model, hash, profile or trunk-pitch bound; use another "
+                "--out"
+            )
     return {r["id"]: r for r in rows}
 
 
@@ -143,17 +150,18 @@ def label_states(
     labeler: StateLabeler | None = None,
     backend: str = "local",
     max_solve_s: float | None = None,
+    trunk_pitch: float | None = None,
 ) -> dict:
     """Label every state of ``states`` (module docstring); the CLI's JSON object (``labeler``:
-    one already built for ``model`` and ``profile``; ``backend``: ``local`` processes or
-    ``ray``; ``max_solve_s``: the CPU-time budget of a solve, :class:`StateLabeler`)."""
+    one already built for ``model``, ``profile`` and ``trunk_pitch``; ``backend``: ``local``
+    processes or ``ray``; ``max_solve_s``, ``trunk_pitch``: :class:`StateLabeler`'s)."""
     check_workers(workers)
     t0 = time.perf_counter()
-    make = partial(StateLabeler, max_solve_s=max_solve_s)
+    make = partial(StateLabeler, max_solve_s=max_solve_s, trunk_pitch=trunk_pitch)
     labeler = labeler or make(model, profile)
     rows = read_states(states)
     check_states(labeler, rows)
-    done = _done(Path(out), model, labeler.profile_name) if out is not None else {}
+    done = _done(Path(out), labeler) if out is not None else {}
     tasks = chains_of([r for r in rows if r["id"] not in done])
 
     def finished(results: list[dict]) -> None:
@@ -176,7 +184,8 @@ def label_states(
             f.unlink()
     balanced = [r["balanced"] for r in results]
     return {
-        "model": model, "profile": labeler.profile_name, "states": len(results),
+        "model": model, "profile": labeler.profile_name, "trunk_pitch": labeler.trunk_pitch,
+        "states": len(results),
         "balanced": sum(b is True for b in balanced),
         "not_balanced": sum(b is False for b in balanced),
         "unknown": sum(b is None for b in balanced), "resumed": len(done),

@@ -26,7 +26,7 @@ import numpy as np
 
 from bobgym import catalogue
 from bobgym.labelers.bob import bob_model, transcription_options
-from bobgym.labelers.ocp.from_state import UPRIGHT_MARGIN, StateProblem
+from bobgym.labelers.ocp.from_state import UPRIGHT_MARGIN, StateProblem, check_trunk_pitch
 from bobgym.labelers.ocp.lip_problem import LipProblem
 from bobgym.labelers.ocp.transcription import JOINT_RANGE_MARGIN, PointResult, Transcription
 from bobgym.labelers.ocp.wholebody import WholeBodyProblem
@@ -133,13 +133,17 @@ class StateLabeler:
         body: str | None = None,
         margins: tuple[float, float, float] = (0.0, 0.0, 0.0),
         max_solve_s: float | None = None,
+        trunk_pitch: float | None = None,
     ) -> None:
         """``margins``: robustness margins of a replay's plans (COP m, normal force and friction
         as fractions of m g, :class:`~bobgym.labelers.ocp.wholebody.WholeBodyProblem`); none
         for ground truth. ``max_solve_s``: IPOPT's CPU-time budget per solve (None: none); a
-        solve that spends it ends ``max_time`` and is not retried (a failure, never a label)."""
+        solve that spends it ends ``max_time`` and is not retried (a failure, never a label).
+        ``trunk_pitch``: a bound on the trunk's world pitch (rad, either way; None: none, as the
+        envs, :class:`~bobgym.labelers.ocp.from_state.StateProblem`)."""
         spec = bob_model(model)
         self.name, self.family, self.margins = model, spec.family, tuple(margins)
+        self.trunk_pitch = check_trunk_pitch(trunk_pitch, self.family == catalogue.WHOLE_BODY)
         self.mjmodel = load_model(model)
         self.profile_name = contact_profile(profile).name
         self.body = body or ("com" if self.family == catalogue.LIP else "trunk")
@@ -229,7 +233,7 @@ class StateLabeler:
         if key not in self._transcriptions:
             fall = FALL_HEIGHTS[self.family] if self.family == catalogue.WHOLE_BODY else None
             upright = REPLAY_UPRIGHT_MARGIN if any(self.margins) else UPRIGHT_MARGIN
-            problem = StateProblem(self.base, value, pulse_s, fall, upright)
+            problem = StateProblem(self.base, value, pulse_s, fall, upright, self.trunk_pitch)
             pulse = pulse_s if pulse_s > 0 else None
             self._transcriptions[key] = Transcription(problem, pulse=pulse, **self.options)
         return self._transcriptions[key]

@@ -33,6 +33,15 @@ UPRIGHT_MARGIN = 2e-3  # m
 CONSTANTS = ("scale", "force")
 
 
+def check_trunk_pitch(bound: float | None, whole_body: bool) -> float | None:
+    """``bound`` (rad; None: none), or a one-line ValueError unless a whole-body model has it and
+    it lies in (0, pi]."""
+    if bound is not None and not (whole_body and 0 < bound <= np.pi):
+        model = "a whole-body model" if whole_body else "not this model (no trunk)"
+        raise ValueError(f"a trunk-pitch bound must be in (0, pi] rad, for {model}: got {bound}")
+    return bound
+
+
 class StateProblem(BobProblem):
     """Recovery from a given state of ``base``'s model (module docstring)."""
 
@@ -43,10 +52,14 @@ class StateProblem(BobProblem):
         duration: float = 0.0,
         fall_height: float | None = None,
         upright_margin: float = UPRIGHT_MARGIN,
+        trunk_pitch: float | None = None,
     ) -> None:
         """``fall_height``: the COM stays above it (m; None: no such constraint);
-        ``upright_margin``: the final COM this far (m) above the rest rule's least height."""
+        ``upright_margin``: the final COM this far (m) above the rest rule's least height;
+        ``trunk_pitch``: the trunk's world pitch stays within +-this (rad; None: no bound, the
+        joint ranges alone limit it)."""
         self.upright_margin = upright_margin
+        self.trunk_pitch = check_trunk_pitch(trunk_pitch, hasattr(base, "stance"))
         if value not in VALUES:
             raise ValueError(f"unknown value {value!r}; choose {', '.join(VALUES)}")
         if value == "impulse" and not duration > 0:
@@ -76,6 +89,9 @@ class StateProblem(BobProblem):
         if self.fall_height is not None:  # the env's fall (a COM that low ends the episode)
             height = self.base.com_state(b(q), b(qd))[1]
             c.add("com above the fall height", height - self.fall_height, 0.0, np.inf, 1e-4)
+        if self.trunk_pitch is not None:
+            trunk = self.base.quantities(r=b(q), rd=b(qd), rdd=b(qdd))["trunk"]
+            c.add("trunk pitch", trunk, -self.trunk_pitch, self.trunk_pitch, 1e-3)
         return c
 
     def initial(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, par: ca.SX) -> Constraints:

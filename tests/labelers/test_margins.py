@@ -80,3 +80,16 @@ def test_ray_labels_as_local_processes(states):
     finally:
         ray.shutdown()
     assert _ends(on_ray) == pytest.approx(_ends(label_states("lip", states)["rows"]), abs=1e-9)
+
+
+def test_a_run_does_not_resume_rows_of_another_trunk_bound(states, tmp_path):
+    out = tmp_path / "labels.parquet"
+    rows = label_states("lip", states, out)["rows"]
+    assert {r["trunk_pitch"] for r in rows} == {None}
+    table = pq.read_table(out)
+    bounded = table.set_column(
+        table.schema.get_field_index("trunk_pitch"), "trunk_pitch", pa.array([0.5] * len(rows))
+    )
+    pq.write_table(bounded, out)
+    with pytest.raises(ValueError, match="trunk-pitch bound"):
+        label_states("lip", states, out)

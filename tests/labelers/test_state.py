@@ -176,3 +176,63 @@ def test_the_grid_starts_from_the_env_s_own_lean():
         _, info = env.reset(seed=0, options={"joints": {"ankle": lean}})
         assert info["com"][0] == pytest.approx(x, abs=2e-5)
     assert lean_for_com(model, "ankle", 2.0, (-0.3, 0.3)) is None
+
+
+def test_the_trunk_bound_is_the_trunk_s_world_pitch_and_bad_bounds_are_refused():
+    """The variant's path row is MuJoCo's trunk pitch at random postures, within +-the bound."""
+    import casadi as ca
+
+    from bobgym.labelers.ocp.from_state import StateProblem
+    from bobgym.models.posture import pitch
+
+    lab = StateLabeler("flat", trunk_pitch=0.5)
+    problem = StateProblem(lab.base, trunk_pitch=lab.trunk_pitch)
+    q, qd, qdd = (ca.SX.sym(n, problem.nv) for n in ("q", "qd", "qdd"))
+    c = problem.path(q, qd, qdd)
+    row = c.names.index("trunk pitch")
+    assert (c.lb[row], c.ub[row]) == (-0.5, 0.5)
+    trunk = ca.Function("trunk", [q], [c.stacked()[row]])
+    m, data = lab.mjmodel, mujoco.MjData(lab.mjmodel)
+    lo, hi = lab.base.q_bounds()
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        r = rng.uniform(lo, hi)
+        data.qpos[:] = lab.base.stance.full(r, np.zeros_like(r))[0]
+        mujoco.mj_kinematics(m, data)
+        value = float(trunk(np.concatenate([r, [1.0, 0.0]])))
+        assert value == pytest.approx(pitch(data.body("trunk").xmat), abs=1e-9)
+    with pytest.raises(ValueError, match="not this model"):
+        StateLabeler("lip", trunk_pitch=0.5)
+    with pytest.raises(ValueError, match=r"in \(0, pi\]"):
+        StateLabeler("flat", trunk_pitch=0.0)
+    assert main(["label", "--model", "lip", "--states", "x.parquet", "--trunk-pitch", "30"]) == 2
+
+
+def test_a_trunk_bound_keeps_the_optimum_from_folding(flat):
+    """From home with the hips and trunk flexing forward, the unbounded forward end folds the
+    trunk past 60 deg; with the 60 deg bound the optimum keeps to it (re-check grid) and the
+    end is smaller."""
+    from bobgym.models.posture import pitch
+
+    m = flat.mjmodel
+    data = mujoco.MjData(m)
+    stand(m, data)
+    qvel = np.zeros(m.nv)
+    qvel[m.joint("hip").dofadr[0]] = qvel[m.joint("torso").dofadr[0]] = 0.5
+    qvel[m.joint("ankle").dofadr[0]] = -0.3
+    bounded = StateLabeler("flat", trunk_pitch=math.radians(60))
+    ends = []
+    for lab in (flat, bounded):
+        margin, rays = lab.ray(data.qpos.copy(), qvel)
+        assert margin.status_max == "ok"
+        tr = lab.transcription("scale", 0.0)
+        _, q, qd, _ = tr.spline(rays.hi.w, tr.substeps)
+        trunk = []
+        for r, rd in zip(q[:, : tr.problem.nb], qd[:, : tr.problem.nb]):
+            data.qpos[:] = lab.base.stance.full(r, rd)[0]
+            mujoco.mj_kinematics(m, data)
+            trunk.append(pitch(data.body("trunk").xmat))
+        ends.append((margin.s_max, max(trunk)))
+    (free, free_pitch), (cut, cut_pitch) = ends
+    assert free_pitch > math.radians(60) >= cut_pitch - 1e-3
+    assert cut < free
