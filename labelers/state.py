@@ -13,13 +13,14 @@ StateProblem` NLPs (one compiled transcription per value kind and pulse length, 
 * :meth:`StateLabeler.margin`: the interval ``[s_min, s_max]`` of velocity scales ``s`` for which
   ``(q, s qd)`` recovers (two solves, the second warm-started from the first); balanced iff
   ``s_min <= 1 <= s_max``. A state at rest is balanced iff it recovers as it is;
-* :meth:`StateLabeler.push_point`: the largest impulse J* of a pulse from t = 0 on a state at rest.
+* :meth:`StateLabeler.push_point`: the largest impulse J* of a pulse from t = 0 on a state at rest;
+* :meth:`StateLabeler.motion`: a solve's optimal motion, to draw and judge (stick figures).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -30,6 +31,7 @@ from bobgym.labelers.ocp.from_state import UPRIGHT_MARGIN, StateProblem, check_t
 from bobgym.labelers.ocp.lip_problem import LipProblem
 from bobgym.labelers.ocp.transcription import JOINT_RANGE_MARGIN, PointResult, Transcription
 from bobgym.labelers.ocp.wholebody import WholeBodyProblem
+from bobgym.labelers.trajectory import Recovery, motion
 from bobgym.models import load_model
 from bobgym.models.posture import ROOT_JOINTS, foot_angles, pitch_coefficients
 from bobgym.models.stance import FALL_HEIGHTS
@@ -390,6 +392,21 @@ class StateLabeler:
             f = POLISH * res.objective_velocity / duration
             res = self._polish(tr, r0, rd0, res, (1.0, 1.0), (f, f))
         return res
+
+    def motion(self, res: PointResult, direction: str) -> Recovery:
+        """The optimal motion of an ``ok`` solve of a state without a pulse (a :meth:`ray` end,
+        ``direction`` ``max`` or ``min``; :meth:`recover`'s: either), on the re-check grid: stick
+        figures, COM and COP (:func:`bobgym.labelers.trajectory.motion`)."""
+        if self.family != catalogue.WHOLE_BODY:
+            raise ValueError(f"{self.name}: motions are drawn for whole-body models only")
+        if res.status != "ok":
+            raise ValueError(f"a motion needs an ok solve, got {res.status!r}")
+        tr = self.transcription("scale", 0.0)
+        t, q, qd, qdd = tr.spline(res.w, tr.substeps)
+        nb = tr.problem.nb
+        row = {"model": self.name, "x": 0.0, "direction": direction, "value": 0.0}
+        rec = motion(self.base, row, t, q[:, :nb], qd[:, :nb], qdd[:, :nb])
+        return replace(rec, x=float(rec.com[0, 0]), value=float(rec.com_vel[0, 0]))
 
     def _polish(self, tr, r0, rd0, res: PointResult, scale, force) -> PointResult:
         """An optimum ``res`` that failed the re-check, polished (POLISH): a recovery with the

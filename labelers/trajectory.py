@@ -53,7 +53,19 @@ class Recovery:
 def recovery(problem: WholeBodyProblem, row: dict, w: np.ndarray, substeps: int = 8) -> Recovery:
     """The recovery of one ``ok`` dataset row with decision vector ``w``."""
     times = knot_times(row["horizon"], row["n_intervals"], row["mesh_power"])
-    t, r, rd, rdd = spline(times, w, problem.nv, substeps)
+    return motion(problem, row, *spline(times, w, problem.nv, substeps))
+
+
+def motion(
+    problem: WholeBodyProblem,
+    row: dict,
+    t: np.ndarray,
+    r: np.ndarray,
+    rd: np.ndarray,
+    rdd: np.ndarray,
+) -> Recovery:
+    """The :class:`Recovery` of ``problem``'s coordinates ``r, rd, rdd`` (rows) at times ``t``;
+    ``row`` names it (``model``, ``x``, ``direction``, ``value``)."""
     st, model = problem.stance, problem.model
     mapped = problem.quantities.map(len(t))(r=r.T, rd=rd.T, rdd=rdd.T)
     o = {k: np.array(v) for k, v in mapped.items()}

@@ -84,8 +84,14 @@ def _strip(ax: matplotlib.axes.Axes, model: mujoco.MjModel, rec: Recovery, color
     ax.axis("off")
 
 
-def plot_recoveries(recoveries: list[Recovery], foot: tuple[float, float], path: Path) -> None:
-    """One row per recovery: COM and COP x over time, and its stick-figure strip."""
+def plot_recoveries(
+    recoveries: list[Recovery],
+    foot: tuple[float, float],
+    path: Path,
+    labels: list[str] | None = None,
+) -> None:
+    """One row per recovery: COM and COP x over time, and its stick-figure strip (``labels``:
+    a prefix of each strip's title)."""
     plt = _pyplot()
     models = {r.model: load_model(r.model) for r in recoveries}
     fig, axes = plt.subplots(
@@ -95,7 +101,7 @@ def plot_recoveries(recoveries: list[Recovery], foot: tuple[float, float], path:
         gridspec_kw={"width_ratios": (1, 3.2)},
         squeeze=False,
     )
-    for (ax_t, ax_s), rec in zip(axes, recoveries):
+    for (ax_t, ax_s), rec, label in zip(axes, recoveries, labels or [""] * len(recoveries)):
         color = style(rec.model)[0]
         ax_t.plot(rec.t, rec.com[:, 0], "o", ms=2.5, color=color, label="COM x")
         ax_t.plot(rec.t, rec.cop, "+", ms=4, color="tab:orange", label="COP x")
@@ -111,7 +117,7 @@ def plot_recoveries(recoveries: list[Recovery], foot: tuple[float, float], path:
             fontsize=9,
         )
         _strip(ax_s, models[rec.model], rec, color)
-        ax_s.set_title(f"contact modes: {seq}", fontsize=9)
+        ax_s.set_title(f"{label}contact modes: {seq}", fontsize=9)
     fig.tight_layout()
     _save(fig, path, plt)
 

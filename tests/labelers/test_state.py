@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -210,8 +211,8 @@ def test_the_trunk_bound_is_the_trunk_s_world_pitch_and_bad_bounds_are_refused()
 
 def test_a_trunk_bound_keeps_the_optimum_from_folding(flat):
     """From home with the hips and trunk flexing forward, the unbounded forward end folds the
-    trunk past 60 deg; with the 60 deg bound the optimum keeps to it (re-check grid) and the
-    end is smaller."""
+    trunk past 60 deg; with the 60 deg bound the optimum (its motion on the re-check grid) keeps
+    to it and the end is smaller. The motion starts at the state, scaled by the end."""
     from bobgym.models.posture import pitch
 
     m = flat.mjmodel
@@ -225,14 +226,18 @@ def test_a_trunk_bound_keeps_the_optimum_from_folding(flat):
     for lab in (flat, bounded):
         margin, rays = lab.ray(data.qpos.copy(), qvel)
         assert margin.status_max == "ok"
-        tr = lab.transcription("scale", 0.0)
-        _, q, qd, _ = tr.spline(rays.hi.w, tr.substeps)
+        rec = lab.motion(rays.hi, "max")
+        assert rec.qpos[0] == pytest.approx(data.qpos, abs=1e-6)
+        assert rec.value == pytest.approx(margin.s_max * margin.com_velocity, rel=1e-6)
         trunk = []
-        for r, rd in zip(q[:, : tr.problem.nb], qd[:, : tr.problem.nb]):
-            data.qpos[:] = lab.base.stance.full(r, rd)[0]
+        for qpos in rec.qpos:
+            data.qpos[:] = qpos
             mujoco.mj_kinematics(m, data)
             trunk.append(pitch(data.body("trunk").xmat))
+        stand(m, data)
         ends.append((margin.s_max, max(trunk)))
     (free, free_pitch), (cut, cut_pitch) = ends
     assert free_pitch > math.radians(60) >= cut_pitch - 1e-3
     assert cut < free
+    with pytest.raises(ValueError, match="ok solve"):
+        flat.motion(replace(rays.hi, status="max_iter"), "max")
