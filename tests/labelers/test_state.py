@@ -241,3 +241,5 @@ def test_a_trunk_bound_keeps_the_optimum_from_folding(flat):
     assert cut < free
     with pytest.raises(ValueError, match="ok solve"):
         flat.motion(replace(rays.hi, status="max_iter"), "max")
+    with pytest.raises(ValueError, match="whole-body models only"):
+        StateLabeler("lip").motion(rays.hi, "max")
