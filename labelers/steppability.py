@@ -64,6 +64,9 @@ TRANSCRIPTION = {
     },
 }
 
+#: the DS continuation's first step length, as a fraction of the foot's length (:func:`ladder`)
+DS_FIRST_RUNG = 1 / 32  # DARwIn: 4.9 mm, then 9.8, 19.6, 39.1 mm and the step
+
 STEP_SCHEMA = pa.schema(
     [
         ("model", pa.string()),
@@ -160,8 +163,9 @@ def stepping_models() -> list[str]:
     return [m.name for m in catalogue.MODELS if m.family in STEP_FAMILIES]
 
 
-def make_problem(cfg: StepConfig, kind: str):
-    """The problem of one boundary of a label set."""
+def make_problem(cfg: StepConfig, kind: str, symmetric: bool = False):
+    """The problem of one boundary of a label set (``symmetric``: the two-legged DS problem
+    with the legs tied, feet side by side: the continuation's start, :func:`ds_continuation`)."""
     model = load_model(cfg.model)
     if cfg.family == catalogue.LIP:
         return LipStepProblem(model, kind, min_swing_time=cfg.min_swing_time, **cfg.extra)
@@ -174,7 +178,7 @@ def make_problem(cfg: StepConfig, kind: str):
         )
     return StepProblem(
         model, kind, stance=cfg.stance, lock=lock, torque_model=cfg.torque_model,
-        min_swing_time=cfg.min_swing_time, **cfg.extra,
+        min_swing_time=cfg.min_swing_time, symmetric=symmetric, **cfg.extra,
     )  # fmt: skip
 
 
@@ -247,6 +251,38 @@ def solve_point(tr: Transcription, par: np.ndarray, direction: str, warm) -> Poi
     return retry
 
 
+def ladder(cfg: StepConfig) -> list[float]:
+    """The step lengths of the DS continuation: from DS_FIRST_RUNG of the foot's length, doubling,
+    to the label set's (measured on DARwIn: docs/stepping.md)."""
+    model = load_model(cfg.model)
+    first = (custom_numeric(model, "foot_fl") + custom_numeric(model, "foot_hl")) * DS_FIRST_RUNG
+    rungs = [first * 2**k for k in range(64) if first * 2**k < cfg.step_length]
+    return rungs + [cfg.step_length]
+
+
+def ds_continuation(
+    cfg: StepConfig, tr: Transcription, par: np.ndarray, direction: str
+) -> PointResult:
+    """A cold start of the two-legged DS problem at ``par``: the tied problem with the feet side
+    by side (which converges cold), then the untied one at each :func:`ladder` step length (each
+    at its own reference height, the last at ``par``), warm from the last; a rung that fails ends
+    it with its status (the time of every rung counted)."""
+    x = float(par[0])
+    tied = make_problem(cfg, "ds", symmetric=True)
+    res = solve_point(transcription(cfg, tied), tied.parameters(x, cfg.swing, 0.0), direction, None)
+    res.multipliers = None  # the tied problem's rows: not the untied one's
+    spent_s, iterations = res.solve_s, res.iterations
+    rungs = ladder(cfg)
+    for k, sl in enumerate(rungs if res.status == "ok" else []):
+        rung = par if k == len(rungs) - 1 else tr.problem.parameters(x, cfg.swing, sl)
+        res = solve_point(tr, rung, direction, res)
+        spent_s, iterations = spent_s + res.solve_s, iterations + res.iterations
+        if res.status != "ok":
+            break
+    res.solve_s, res.iterations = spent_s, iterations
+    return res
+
+
 def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[dict]:
     """One (boundary, direction) job in this process; each finished point a part file."""
     kind, direction, legs = job
@@ -265,7 +301,15 @@ def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[
                 row = done[k]
                 warm = None if row["status"] != "ok" else warm
             else:
-                res = solve_point(tr, par, direction, warm)
+                if (
+                    warm is None
+                    and kind == "ds"
+                    and cfg.family == catalogue.TWO_LEG
+                    and (cfg.step_length > 0)
+                ):  # a cold untied DS start does not converge (docs/stepping.md)
+                    res = ds_continuation(cfg, tr, par, direction)
+                else:
+                    res = solve_point(tr, par, direction, warm)
                 row = _row(cfg, kind, x, y, direction, res, tr)
                 if out is not None:
                     traj = {"model": cfg.model, "x": float(x), "y": float(y),

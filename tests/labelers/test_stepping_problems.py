@@ -97,3 +97,53 @@ def test_bad_problem_options_are_refused() -> None:
         StepProblem(model, "cb1", min_swing_time=2.0)
     with pytest.raises(ValueError, match="final_com"):
         StepProblem(model, "ds", final_com="away")
+
+
+def test_the_ds_continuation_s_ladder_doubles_to_the_step_length() -> None:
+    foot = 0.1565  # DARwIn's sole, heel to toe tip (models/mjcf/darwin_op.xml)
+    rungs = st.ladder(st.StepConfig("darwin", 0.057))
+    assert rungs[0] == pytest.approx(foot * st.DS_FIRST_RUNG, rel=1e-3)
+    assert np.allclose(np.diff(rungs[:-1]) / rungs[:-2], 1.0) and rungs[-1] == 0.057
+    assert rungs[-2] < 0.057 <= 2 * rungs[-2]
+    assert st.ladder(st.StepConfig("darwin", 0.003)) == [0.003]
+
+
+def test_a_cold_two_legged_ds_point_starts_tied_and_walks_the_ladder(monkeypatch) -> None:
+    """A chain's first DS point: the tied problem (feet side by side) cold, then the untied one
+    at each rung warm from the last, the last rung at the chain's own parameters; the row counts
+    every rung's time. A failed rung ends the walk with its status."""
+    from bobgym.labelers.ocp.transcription import PointResult
+
+    calls = []
+
+    def fake(tr, par, direction, warm):
+        calls.append((tr.problem.symmetric, float(par[5]), warm))
+        status = "max_iter" if len(calls) == fail_at else "ok"
+        w = np.zeros(3 * tr.problem.nv)
+        return PointResult(status, 0.3, 0.3, 2.0, 10, 0.1, "pin", w, np.ones(3))
+
+    monkeypatch.setattr(st, "solve_point", fake)
+    cfg = st.StepConfig("darwin", 0.057, boundaries=("ds",), max_points=1)
+    rungs = st.ladder(cfg)
+    for fail_at, status in ((0, "ok"), (3, "max_iter")):
+        calls.clear()
+        rows = st.run_chain(cfg, None, {}, ("ds", "max", [[0.0]]))
+        n = len(rungs) + 1 if fail_at == 0 else fail_at
+        assert [c[0] for c in calls] == [True] + [False] * (n - 1)
+        assert [c[1] for c in calls] == ([0.0] + rungs)[:n]
+        assert calls[0][2] is None and calls[1][2].multipliers is None  # the tied rows differ
+        assert all(c[2] is not None and c[2].multipliers is not None for c in calls[2:])
+        assert rows[0]["status"] == status and rows[0]["solve_s"] == 2.0 * n
+
+
+@pytest.mark.slow
+def test_darwin_s_ds_point_at_a_short_step_converges_by_continuation() -> None:
+    """Measured: a cold untied DARwIn DS solve at 0.01 m ends max_iter (500 iterations); the
+    tied start and one rung (4 mm, below the first) converge and pass the re-check."""
+    cfg = st.StepConfig("darwin", 0.004, boundaries=("ds",), max_points=1)
+    problem = st.make_problem(cfg, "ds")
+    tr = st.transcription(cfg, problem)
+    x0 = problem.home_x()
+    res = st.ds_continuation(cfg, tr, st.parameters(cfg, problem, x0), "max")
+    assert res.status == "ok", (res.status, res.worst)
+    assert 0.2 < res.value < 0.5
