@@ -66,6 +66,8 @@ TRANSCRIPTION = {
 
 #: the DS continuation's first step length, as a fraction of the foot's length (:func:`ladder`)
 DS_FIRST_RUNG = 1 / 32  # DARwIn: 4.9 mm, then 9.8, 19.6, 39.1 mm and the step
+#: a failed rung of the continuation is tried again halfway from the last one this many times
+DS_HALVINGS = 2
 
 STEP_SCHEMA = pa.schema(
     [
@@ -265,20 +267,27 @@ def ds_continuation(
 ) -> PointResult:
     """A cold start of the two-legged DS problem at ``par``: the tied problem with the feet side
     by side (which converges cold), then the untied one at each :func:`ladder` step length (each
-    at its own reference height, the last at ``par``), warm from the last; a rung that fails ends
-    it with its status (the time of every rung counted)."""
+    at its own reference height, the last at ``par``), warm from the last that converged; a rung
+    that fails is tried again halfway from there, up to DS_HALVINGS times in a row, then ends it
+    with its status (the time of every solve counted)."""
     x = float(par[0])
     tied = make_problem(cfg, "ds", symmetric=True)
     res = solve_point(transcription(cfg, tied), tied.parameters(x, cfg.swing, 0.0), direction, None)
     res.multipliers = None  # the tied problem's rows: not the untied one's
     spent_s, iterations = res.solve_s, res.iterations
-    rungs = ladder(cfg)
-    for k, sl in enumerate(rungs if res.status == "ok" else []):
-        rung = par if k == len(rungs) - 1 else tr.problem.parameters(x, cfg.swing, sl)
-        res = solve_point(tr, rung, direction, res)
-        spent_s, iterations = spent_s + res.solve_s, iterations + res.iterations
-        if res.status != "ok":
-            break
+    rungs, k, last, halvings = ladder(cfg), 0, 0.0, 0
+    while res.status == "ok" and k < len(rungs):
+        sl = rungs[k]
+        rung = par if sl == cfg.step_length else tr.problem.parameters(x, cfg.swing, sl)
+        trial = solve_point(tr, rung, direction, res)
+        spent_s, iterations = spent_s + trial.solve_s, iterations + trial.iterations
+        if trial.status == "ok":
+            res, last, k, halvings = trial, sl, k + 1, 0
+        elif halvings < DS_HALVINGS:
+            rungs.insert(k, (last + sl) / 2)
+            halvings += 1
+        else:
+            res = trial
     res.solve_s, res.iterations = spent_s, iterations
     return res
 

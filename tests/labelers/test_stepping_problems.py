@@ -110,30 +110,44 @@ def test_the_ds_continuation_s_ladder_doubles_to_the_step_length() -> None:
 
 def test_a_cold_two_legged_ds_point_starts_tied_and_walks_the_ladder(monkeypatch) -> None:
     """A chain's first DS point: the tied problem (feet side by side) cold, then the untied one
-    at each rung warm from the last, the last rung at the chain's own parameters; the row counts
-    every rung's time. A failed rung ends the walk with its status."""
+    at each rung warm from the last that converged, the last rung at the chain's own parameters;
+    a failed rung is tried again halfway from the last, DS_HALVINGS times, then the point ends
+    with its status. The row counts every solve's time."""
     from bobgym.labelers.ocp.transcription import PointResult
 
-    calls = []
+    calls, fails = [], []
 
     def fake(tr, par, direction, warm):
-        calls.append((tr.problem.symmetric, float(par[5]), warm))
-        status = "max_iter" if len(calls) == fail_at else "ok"
-        w = np.zeros(3 * tr.problem.nv)
+        step = float(par[5])
+        calls.append((tr.problem.symmetric, step, None if warm is None else warm.w[0], warm))
+        status = "max_iter" if fails[0](step) else "ok"
+        w = np.full(3 * tr.problem.nv, step)  # the warm start says which rung it came from
         return PointResult(status, 0.3, 0.3, 2.0, 10, 0.1, "pin", w, np.ones(3))
 
     monkeypatch.setattr(st, "solve_point", fake)
     cfg = st.StepConfig("darwin", 0.057, boundaries=("ds",), max_points=1)
-    rungs = st.ladder(cfg)
-    for fail_at, status in ((0, "ok"), (3, "max_iter")):
+    r = st.ladder(cfg)
+    m, q = (r[0] + r[1]) / 2, (r[1] + r[2]) / 2
+    assert st.DS_HALVINGS == 2
+    cases = [  # (fails at, status, the steps solved, the step each was warm from)
+        (lambda sl: False, "ok", [0.0, *r], [None, 0.0, *r[:-1]]),
+        # the second rung fails once: tried again halfway from the first, then on
+        (lambda sl: sl == r[1] and sum(c[1] == sl for c in calls) == 1, "ok",
+         [0.0, r[0], r[1], m, *r[1:]], [None, 0.0, r[0], r[0], m, *r[1:-1]]),
+        # the third rung fails, and halfway, and a quarter of the way: the point fails
+        (lambda sl: r[1] < sl <= r[2], "max_iter",
+         [0.0, r[0], r[1], r[2], q, (r[1] + q) / 2], [None, 0.0, r[0], r[1], r[1], r[1]]),
+    ]  # fmt: skip
+    for fail, status, steps, warm_from in cases:
         calls.clear()
+        fails[:] = [fail]
         rows = st.run_chain(cfg, None, {}, ("ds", "max", [[0.0]]))
-        n = len(rungs) + 1 if fail_at == 0 else fail_at
-        assert [c[0] for c in calls] == [True] + [False] * (n - 1)
-        assert [c[1] for c in calls] == ([0.0] + rungs)[:n]
-        assert calls[0][2] is None and calls[1][2].multipliers is None  # the tied rows differ
-        assert all(c[2] is not None and c[2].multipliers is not None for c in calls[2:])
-        assert rows[0]["status"] == status and rows[0]["solve_s"] == 2.0 * n
+        assert [c[1] for c in calls] == pytest.approx(steps)
+        assert [c[2] for c in calls] == pytest.approx(warm_from)
+        assert [c[0] for c in calls] == [True] + [False] * (len(steps) - 1)
+        assert calls[1][3].multipliers is None  # the tied problem's rows are not the untied's
+        assert all(c[3].multipliers is not None for c in calls[2:])
+        assert rows[0]["status"] == status and rows[0]["solve_s"] == 2.0 * len(steps)
 
 
 @pytest.mark.slow
