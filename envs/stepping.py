@@ -17,6 +17,7 @@ from gymnasium.utils import EzPickle
 from bobgym.envs.base import BobgymEnv, PushSchedule, validate_action
 from bobgym.models import model_path
 from bobgym.models.posture import pitch_coefficients
+from bobgym.models.stance import STEP_FALL_FRACTION
 from bobgym.models.strength import Strength, check_torque_model, default_torque_model
 
 SIDES = ("r", "l")
@@ -24,7 +25,6 @@ LEG_JOINTS = ("hip", "knee", "ankle")
 ROOT = ("rootx", "rootz", "rooty")
 SUPPORTS = ("ds", "ss_r", "ss_l")
 CONTACT_FRACTION = 0.01  # a foot is on the ground when its normal force exceeds this x m g
-FALL_FRACTION = 0.6  # a fall: the COM below this fraction of its home height
 STEP_FRACTION = 0.25  # a touch-down counts as a step this many foot lengths from the lift-off
 STANCE_SWITCH_FRACTION = 0.25  # in DS the stance is the rear foot once this many fl behind
 SWING_GUESS = (0.3, 0.6, -0.3)  # rad: hip, knee, ankle (foot level) where a lifted leg's IK starts
@@ -349,7 +349,7 @@ class SteppingEnv(BobgymEnv):
         mujoco.mj_forward(m, home)
         self.home_com = home.subtree_com[1, ::2].copy()
         self.ankle_height = float(home.site_xpos[self._ankle_site["r"], 2])
-        self.fall_height = FALL_FRACTION * float(self.home_com[1])
+        self.fall_height = STEP_FALL_FRACTION * float(self.home_com[1])
         self._wrench = np.zeros(6)
         self._applied = np.zeros(m.nu)
         self.obs_slices = self._obs_slices()
@@ -703,7 +703,7 @@ def _doc(cls: type[SteppingEnv]) -> str:
         actuators = ", ".join(m.actuator(i).name for i in range(m.nu))
         d = mujoco.MjData(m)
         mujoco.mj_forward(m, d)
-        fall_m = f"{FALL_FRACTION * d.subtree_com[1, 2]:.3f}"
+        fall_m = f"{STEP_FALL_FRACTION * d.subtree_com[1, 2]:.3f}"
         nu, hz = m.nu, 1.0 / (5 * m.opt.timestep)
     except Exception:  # the MJCF is not there yet: the doc without the model's numbers
         hinges, actuators, fall_m, nu, hz = ["(the model's hinges)"], "...", "?", "nu", 100.0
@@ -711,7 +711,7 @@ def _doc(cls: type[SteppingEnv]) -> str:
     return _DOC.format(
         nu=nu, actuators=actuators, nobs=2 * len(hinges) + 17 if nu != "nu" else "2 nh + 17",
         nh=len(hinges), hinges=", ".join(hinges), switch=STANCE_SWITCH_FRACTION,
-        cf=CONTACT_FRACTION, swing=cls.DEFAULT_SWING, fall=FALL_FRACTION, fall_m=fall_m,
+        cf=CONTACT_FRACTION, swing=cls.DEFAULT_SWING, fall=STEP_FALL_FRACTION, fall_m=fall_m,
         stepf=STEP_FRACTION, push=f"({lo:g}, {hi:g})", hz=hz, rest_joint=cls.REST_JOINT_SPEED,
     )  # fmt: skip
 

@@ -31,6 +31,10 @@ from bobgym.models.contact_modes import FEASIBLE_MODES, FOOT_FLAT, TOE_FLAT, con
 #: a fall: the COM below this height (m), by model family; the standing envs end an episode
 #: there and the labeler's recoveries from a given state keep above it
 FALL_HEIGHTS = {catalogue.WHOLE_BODY: 0.7, catalogue.LIP: 0.9}
+#: the stepping envs' fall: the COM below this fraction of its home height
+#: (:func:`bobgym.models.posture.home_com`); the envs end an episode there and the stepping
+#: problems keep above it
+STEP_FALL_FRACTION = 0.6
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,7 @@ from bobgym.labelers.ocp.ipopt_options import QUIET
 from bobgym.labelers.ocp.transcription import BobProblem, Constraints
 from bobgym.labelers.ocp.wholebody import COP_TOL, COUPLING_EPS
 from bobgym.models.posture import home_com, pitch
+from bobgym.models.stance import STEP_FALL_FRACTION
 from bobgym.models.strength import Strength, default_torque_model
 
 KINDS = ("ss", "ds", "sub", "cb1")
@@ -109,6 +110,7 @@ class StepProblem(BobProblem):
         self.i_T, self.i_sl = self.nv - 2, self.nv - 1
         self.mg = st.rb.total_mass * float(-model.opt.gravity[2])
         self.home = home_com(model)
+        self.fall_height = STEP_FALL_FRACTION * float(self.home[1])
         self.has_torso = "torso" in st.names
         self._build()
 
@@ -182,6 +184,9 @@ class StepProblem(BobProblem):
         c.add("cop <= toe", (hi * fz - mz) / mg, 0.0, np.inf, COP_TOL, COP_MARGIN)
         for name in ("heel_w", "toe_w"):  # the other sole never below the ground (Eq. 6)
             c.add(f"{name} z", o[name][2], 0.0, np.inf, tol=5e-4)
+        # the stepping envs' fall (bobgym's, not the paper's): without it an optimum may end
+        # lying on the floor, "at rest" (docs/stepping.md)
+        c.add("com above the fall height", o["com"][2] - self.fall_height, 0.0, np.inf, tol=1e-4)
         if self.double and not self.symmetric:  # touched down: the other foot flat, at rest, at
             # the step length (symmetric legs put it on the stance foot: the pins would repeat it)
             target = ca.vertcat(q[self.i_sl] + self.ankle0[0], self.ankle0[1], 0.0)

@@ -161,3 +161,25 @@ def test_darwin_s_ds_point_at_a_short_step_converges_by_continuation() -> None:
     res = st.ds_continuation(cfg, tr, st.parameters(cfg, problem, x0), "max")
     assert res.status == "ok", (res.status, res.worst)
     assert 0.2 < res.value < 0.5
+
+
+@pytest.mark.parametrize("env_id", ["DarwinStep-v0", "HumanStep-v0"])
+def test_the_stepping_problems_keep_the_com_above_the_env_s_fall(env_id: str) -> None:
+    """The path row is the whole-body COM height above the env's fall height (the optimum that
+    lay down on the floor "at rest" is ruled out, docs/stepping.md)."""
+    import casadi as ca
+    import gymnasium as gym
+
+    env = gym.make(env_id).unwrapped
+    problem = StepProblem(env.model, "ds")
+    assert problem.fall_height == pytest.approx(env.fall_height, abs=1e-12)
+    q, qd, qdd = (ca.SX.sym(n, problem.nv) for n in ("q", "qd", "qdd"))
+    c = problem.path(q, qd, qdd)
+    row = c.names.index("com above the fall height")
+    assert (c.lb[row], c.ub[row]) == (0.0, np.inf)
+    height = ca.Function("h", [q], [c.stacked()[row]])
+    home = np.zeros(problem.nv)
+    home[problem.i_T] = 1.0
+    com = problem.com_state(ca.DM(home), ca.DM.zeros(problem.nv))
+    assert float(height(home)) == pytest.approx(float(com[1]) - env.fall_height, abs=1e-9)
+    env.close()
