@@ -310,12 +310,8 @@ def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[
                 row = done[k]
                 warm = None if row["status"] != "ok" else warm
             else:
-                if (
-                    warm is None
-                    and kind == "ds"
-                    and cfg.family == catalogue.TWO_LEG
-                    and (cfg.step_length > 0)
-                ):  # a cold untied DS start does not converge (docs/stepping.md)
+                cold_ds = warm is None and kind == "ds" and cfg.family == catalogue.TWO_LEG
+                if cold_ds and cfg.step_length > 0:  # a cold untied start does not converge
                     res = ds_continuation(cfg, tr, par, direction)
                 else:
                     res = solve_point(tr, par, direction, warm)
