@@ -49,8 +49,7 @@ def run(args: argparse.Namespace) -> int:
     check_states(labeler, read_states(args.states))  # before the progress bar shows
     with tqdm(desc=f"label {args.model}", unit="state", disable=args.json) as bar:
         result = label_states(args.model, args.states, args.out, args.workers, args.profile,
-                              bar.update, labeler, args.backend, args.max_solve_s,
-                              trunk)  # fmt: skip
+                              bar.update, labeler, args.backend, args.max_solve_s)  # fmt: skip
     f = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
     lines = [
         f"{result['states']} states of {args.model} (profile {result['profile']}): "

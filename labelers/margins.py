@@ -153,12 +153,14 @@ def label_states(
     trunk_pitch: float | None = None,
 ) -> dict:
     """Label every state of ``states`` (module docstring); the CLI's JSON object (``labeler``:
-    one already built for ``model``, ``profile`` and ``trunk_pitch``; ``backend``: ``local``
-    processes or ``ray``; ``max_solve_s``, ``trunk_pitch``: :class:`StateLabeler`'s)."""
+    one already built for ``model`` and ``profile``, whose trunk-pitch bound the workers' take;
+    ``backend``: ``local`` processes or ``ray``; ``max_solve_s``, ``trunk_pitch``:
+    :class:`StateLabeler`'s)."""
     check_workers(workers)
     t0 = time.perf_counter()
-    make = partial(StateLabeler, max_solve_s=max_solve_s, trunk_pitch=trunk_pitch)
-    labeler = labeler or make(model, profile)
+    labeler = labeler or StateLabeler(model, profile, max_solve_s=max_solve_s,
+                                      trunk_pitch=trunk_pitch)  # fmt: skip
+    make = partial(StateLabeler, max_solve_s=max_solve_s, trunk_pitch=labeler.trunk_pitch)
     rows = read_states(states)
     check_states(labeler, rows)
     done = _done(Path(out), labeler) if out is not None else {}

@@ -36,9 +36,10 @@ CONSTANTS = ("scale", "force")
 def check_trunk_pitch(bound: float | None, whole_body: bool) -> float | None:
     """``bound`` (rad; None: none), or a one-line ValueError unless a whole-body model has it and
     it lies in (0, pi]."""
-    if bound is not None and not (whole_body and 0 < bound <= np.pi):
-        model = "a whole-body model" if whole_body else "not this model (no trunk)"
-        raise ValueError(f"a trunk-pitch bound must be in (0, pi] rad, for {model}: got {bound}")
+    if bound is not None and not whole_body:
+        raise ValueError("a trunk-pitch bound needs a whole-body model; this one has no trunk")
+    if bound is not None and not 0 < bound <= np.pi:
+        raise ValueError(f"a trunk-pitch bound must be in (0, pi] rad, got {bound}")
     return bound
 
 

@@ -179,7 +179,7 @@ def test_the_grid_starts_from_the_env_s_own_lean():
     assert lean_for_com(model, "ankle", 2.0, (-0.3, 0.3)) is None
 
 
-def test_the_trunk_bound_is_the_trunk_s_world_pitch_and_bad_bounds_are_refused():
+def test_the_trunk_bound_is_the_trunk_s_world_pitch_and_bad_bounds_are_refused(tmp_path, capsys):
     """The variant's path row is MuJoCo's trunk pitch at random postures, within +-the bound."""
     import casadi as ca
 
@@ -202,11 +202,14 @@ def test_the_trunk_bound_is_the_trunk_s_world_pitch_and_bad_bounds_are_refused()
         mujoco.mj_kinematics(m, data)
         value = float(trunk(np.concatenate([r, [1.0, 0.0]])))
         assert value == pytest.approx(pitch(data.body("trunk").xmat), abs=1e-9)
-    with pytest.raises(ValueError, match="not this model"):
+    with pytest.raises(ValueError, match="has no trunk"):
         StateLabeler("lip", trunk_pitch=0.5)
     with pytest.raises(ValueError, match=r"in \(0, pi\]"):
         StateLabeler("flat", trunk_pitch=0.0)
-    assert main(["label", "--model", "lip", "--states", "x.parquet", "--trunk-pitch", "30"]) == 2
+    states = tmp_path / "states.parquet"
+    states.touch()  # exists: the bound is refused before the file is read
+    assert main(["label", "--model", "lip", "--states", str(states), "--trunk-pitch", "30"]) == 2
+    assert "has no trunk" in capsys.readouterr().err
 
 
 def test_a_trunk_bound_keeps_the_optimum_from_folding(flat):

@@ -178,8 +178,7 @@ def test_the_stepping_problems_keep_the_com_above_the_env_s_fall(env_id: str) ->
     row = c.names.index("com above the fall height")
     assert (c.lb[row], c.ub[row]) == (0.0, np.inf)
     height = ca.Function("h", [q], [c.stacked()[row]])
-    home = np.zeros(problem.nv)
+    home = np.zeros(problem.nv)  # every joint at 0: the env's home posture
     home[problem.i_T] = 1.0
-    com = problem.com_state(ca.DM(home), ca.DM.zeros(problem.nv))
-    assert float(height(home)) == pytest.approx(float(com[1]) - env.fall_height, abs=1e-9)
+    assert float(height(home)) == pytest.approx(env.home_com[1] - env.fall_height, abs=1e-9)
     env.close()
