@@ -12,11 +12,14 @@ Forces, from the planar Newton-Euler equations of the MjModel's bodies (as
 * the ground reaction ``F = sum_i m_i (a_i - g) - push`` and its moment about the origin; the
   resultant's COP ``px = -M / F_z``;
 * its split over the two feet (Peng, Mummolo & Kim 2020, Eq. 16-18, with the *other* foot's
-  wrench parametrised, so that single support is ``load = 0``): the other foot carries the normal
-  force ``load * F_z``, the friction force ``(2 beta - 1) mu`` times that, at the COP
-  ``lo + gamma (hi - lo)`` of its sole, so its friction and COP limits hold by construction for
-  ``load, beta, gamma`` in [0, 1]; the stance foot carries the rest. Its moment is carried as
-  ``M_s = p_s F_z,s`` (no division: in single support the other foot's share vanishes);
+  wrench parametrised linearly, so that single support is ``split = 0``): for
+  ``split = (load, friction, cop)`` the other foot carries the normal force ``load F_z``, the
+  friction force ``friction mu F_z`` and the moment ``(lo load + cop (hi - lo)) F_z`` about the
+  origin (its sole from ``lo`` to ``hi``), so its friction cone and COP limits are the linear
+  rows ``|friction| <= load`` and ``0 <= cop <= load`` (the paper's ``beta``, ``gamma`` shares
+  times ``load``: no direction of the split loses its effect as the load goes to 0); the stance
+  foot carries the rest. Its moment is carried as ``M_s = p_s F_z,s`` (no division: in single
+  support the other foot's share vanishes);
 * joint torque: Euler's equation of the joint's subtree about its anchor minus the moment of each
   foot's reaction that acts on that subtree (and of the push, where its body is in it), plus the
   armature and damping terms.
@@ -51,7 +54,7 @@ class TwoFootModel:
     ``stance`` foot (``r`` or ``l``) is flat at its home pose.
 
     Symbols: ``r``, ``rd``, ``rdd`` (hinge angles, rates, accelerations), ``split``
-    (``load, beta, gamma`` of the other foot's reaction) and ``push`` (N on ``push_body``).
+    (``load, friction, cop`` of the other foot's reaction) and ``push`` (N on ``push_body``).
     Outputs (CasADi expressions of those symbols): ``fx, fz, px`` (resultant), ``stance_force``
     ``(fx, fz, M)`` and ``other_force`` ``(fx, fz, M)`` with ``M`` = COP x times normal force,
     ``tau`` (hinge torques), ``com``, ``com_vel``, ``h_z`` and the other foot's ``swing`` sites.
@@ -137,12 +140,12 @@ class TwoFootModel:
         origin = ca.SX.zeros(3)
         total = moment(list(com), origin) - push_moment(origin)  # = -px fz
         self.fx, self.fz, self.px = fx, fz, -total / fz
-        load, beta, gamma = self.split[0], self.split[1], self.split[2]
+        load, friction, cop = ca.vertsplit(self.split)
         # the other sole's COP range where that foot is (flat on the ground when it bears load)
         lo, hi = self.site(f"heel_{self.swing}")[0], self.site(f"toe_tip_{self.swing}")[0]
         fz_w = load * fz
-        fx_w = (2 * beta - 1) * self.mu * fz_w
-        m_w = (lo + gamma * (hi - lo)) * fz_w
+        fx_w = friction * self.mu * fz
+        m_w = (lo * load + cop * (hi - lo)) * fz
         self.other_force = ca.vertcat(fx_w, fz_w, m_w)
         self.stance_force = ca.vertcat(fx - fx_w, fz - fz_w, -total - m_w)
         feet = {
@@ -173,6 +176,41 @@ class TwoFootModel:
     def foot_pitch(self, side: str) -> ca.SX:
         """MuJoCo pitch of ``foot_<side>`` (0: flat)."""
         return pitch(self.of_q(self.rb.bodies[self.model.body(f"foot_{side}").id].rot))
+
+    def floor_clearance(self) -> dict[str, ca.SX]:
+        """Per geom but the feet's that can touch the floor (the stepping envs' other fall), the
+        heights above it of its lowest candidate points: a sphere's bottom, a capsule's two end
+        caps' bottoms, a box's four corners in the sagittal plane (its y axis the world's)."""
+        m = self.model
+        floor = m.geom("floor").id
+        feet = {m.body(f"foot_{s}").id for s in SIDES}
+        heights = {}
+        for g in range(m.ngeom):
+            touches = (m.geom_contype[g] & m.geom_conaffinity[floor]) or (
+                m.geom_contype[floor] & m.geom_conaffinity[g]
+            )
+            body = int(m.geom_bodyid[g])
+            if g == floor or body in feet or not touches:
+                continue
+            rot = np.zeros(9)
+            mujoco.mju_quat2Mat(rot, m.geom_quat[g])
+            rot, centre, size = rot.reshape(3, 3), m.geom_pos[g], m.geom_size[g]
+            kind = int(m.geom_type[g])
+            if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+                points, radius = [centre], size[0]
+            elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                ends = rot[:, 2] * size[1]
+                points, radius = [centre + ends, centre - ends], size[0]
+            elif kind == mujoco.mjtGeom.mjGEOM_BOX and abs(abs(rot[1, 1]) - 1) < 1e-9:
+                points = [centre + rot @ np.array([a * size[0], 0, c * size[2]])
+                          for a in (-1, 1) for c in (-1, 1)]  # fmt: skip
+                radius = 0.0
+            else:
+                raise ValueError(f"geom {m.geom(g).name!r}: only spheres, capsules and boxes "
+                                 "turned in the sagittal plane")  # fmt: skip
+            low = [self.of_q(self.rb.point(body, p))[2] - radius for p in points]
+            heights[m.geom(g).name or f"geom {g}"] = ca.vertcat(*low)
+        return heights
 
     def _descends(self, b: int, ancestor: int) -> bool:
         while b > 0:

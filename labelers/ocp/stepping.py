@@ -19,8 +19,8 @@ constant (fixed for ``ss``/``ds``, free for ``sub``/``cb1``), so physical rates 
 ``qdd / T^2``. The step length is a constant coordinate too, so one transcription serves every
 step length. ``cb1``'s touch-down is at tau = :data:`TOUCHDOWN` through the transcription's
 per-point schedule (the pulse shape: 1 in single support, 0 after). The double-support split of
-the reaction is three extra spline coordinates ``load, beta, gamma`` in [0, 1]
-(:class:`~bobgym.labelers.model.two_feet.TwoFootModel`).
+the reaction is three extra spline coordinates ``load, friction, cop``, the other foot's wrench
+linear in them (:class:`~bobgym.labelers.model.two_feet.TwoFootModel`).
 
 The remaining constraints are the standing BoB's: joint ranges and strengths (the model's torque
 model), joint speed limits where the model has them (the servos' no-load speed), the torso-hip
@@ -104,7 +104,7 @@ class StepProblem(BobProblem):
         self.double = kind in ("ds", "cb1")  # a phase with load on the other foot
         nj = st.nr
         self.n_joints = nj
-        names = list(st.names) + (["load", "beta", "gamma"] if self.double else []) + ["T", "sl"]
+        names = list(st.names) + (["load", "friction", "cop"] if self.double else []) + ["T", "sl"]
         self._names = names
         self.nv = len(names)
         self.i_T, self.i_sl = self.nv - 2, self.nv - 1
@@ -139,6 +139,7 @@ class StepProblem(BobProblem):
             "toe_w": sites["toe_tip"],
             "ankle_w": sites["ankle"],
             "pin": ca.vertcat(sites["ankle"][0], sites["ankle"][2], st.foot_pitch(w)),
+            "clearance": ca.vertcat(*st.floor_clearance().values()),
         }  # fmt: skip
         args = [st.r, st.rd, st.rdd, st.split, st.push]
         self.quantities = ca.Function(
@@ -160,18 +161,22 @@ class StepProblem(BobProblem):
         single = {"ss": 1.0, "sub": 1.0, "ds": 0.0, "cb1": shape}[self.kind]
         r, rd, rdd, split = self._physical(q, qd, qdd)
         c = Constraints()
-        if self.double:  # the split in [0, 1] (path constraints: their splines are re-checked
-            # with a force tolerance, not a joint angle's), beta and gamma kept as far inside as
-            # the stance foot's friction and COP margins; no load on the other foot in single
-            # support
+        if self.double:  # the other foot's share of the load in [0, 1], its friction and COP
+            # within its cone and sole as linear rows of the split (path constraints: their
+            # splines are re-checked with the stance foot's force and COP tolerances, in these
+            # units), kept inside by the stance foot's friction and COP margins as fractions of
+            # the load; no load on the other foot in single support
+            load, friction, cop = ca.vertsplit(split)
             lo, hi = self.feet.stance_sole
             mu, sole = self.feet.mu, hi - lo
-            margins = (1e-4, 0.5 * FRICTION_MARGIN / mu, COP_MARGIN / sole)
-            tols = (5e-3, 0.5 * 5e-3 / mu, COP_TOL / sole)  # the stance foot's, in these units
-            for name, v, margin, tol in zip(("load", "beta", "gamma"), ca.vertsplit(split),
-                                            margins, tols):  # fmt: skip
-                c.add(f"{name} in [0, 1]", v, 0.0, 1.0, tol=tol, margin=margin)
-            split = ca.vertcat(split[0] * (1 - single), split[1], split[2])
+            f_in, c_in = 1 - FRICTION_MARGIN / mu, COP_MARGIN / sole
+            f_tol, c_tol = 5e-3 / mu, COP_TOL / sole
+            c.add("load in [0, 1]", load, 0.0, 1.0, tol=5e-3, margin=1e-4)
+            c.add("other friction+", f_in * load - friction, 0.0, np.inf, tol=f_tol)
+            c.add("other friction-", f_in * load + friction, 0.0, np.inf, tol=f_tol)
+            c.add("other cop >= heel", cop - c_in * load, 0.0, np.inf, tol=c_tol)
+            c.add("other cop <= toe", (1 - c_in) * load - cop, 0.0, np.inf, tol=c_tol)
+            split = split * (1 - single)
         o = self.quantities(r=r, rd=rd, rdd=rdd, split=split, push=0.0)
         mg, mu = self.mg, self.feet.mu
         fx, fz, mz = ca.vertsplit(o["stance"])
@@ -187,6 +192,8 @@ class StepProblem(BobProblem):
         # the stepping envs' fall (bobgym's, not the paper's): without it an optimum may end
         # lying on the floor, "at rest" (docs/stepping.md)
         c.add("com above the fall height", o["com"][2] - self.fall_height, 0.0, np.inf, tol=1e-4)
+        # and the other (the envs': a floor contact of any geom but the feet's), 1 mm clear
+        c.add("non-foot geoms above the floor", o["clearance"], 0.0, np.inf, 5e-4, 1e-3)
         if self.double and not self.symmetric:  # touched down: the other foot flat, at rest, at
             # the step length (symmetric legs put it on the stance foot: the pins would repeat it)
             target = ca.vertcat(q[self.i_sl] + self.ankle0[0], self.ankle0[1], 0.0)
@@ -356,7 +363,7 @@ class StepProblem(BobProblem):
         ddshape = 60 * u * (1 - u) * (1 - 2 * u) / t_end**2
         d = end - start
         qs = start + np.outer(shape, d)
-        extra = ([0.5, 0.5, 0.5] if self.double else []) + [T, sl]
+        extra = ([0.5, 0.0, 0.25] if self.double else []) + [T, sl]  # half the load, mid-sole
         n = len(times)
         qs = np.hstack([qs, np.tile(extra, (n, 1))])
         vs = np.hstack([np.outer(dshape, d), np.zeros((n, len(extra)))])

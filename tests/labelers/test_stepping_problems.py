@@ -30,8 +30,8 @@ def _merged_to_two_legs(w: np.ndarray, merged: WholeBodyProblem, pr: StepProblem
         base = name[:-2] if name[-2:] in ("_r", "_l") else name
         if base in merged.coordinate_names:
             out[:, :, k] = q[:, :, merged.coordinate_names.index(base)] * np.array([1, 3.0, 9.0])
-    for name in ("load", "beta", "gamma"):
-        out[:, 0, pr.index(name)] = 0.5
+    for name, share in (("load", 0.5), ("friction", 0.0), ("cop", 0.25)):  # the mid-sole COP
+        out[:, 0, pr.index(name)] = share
     out[:, 0, pr.index("T")] = pr.fixed_horizon
     return out.ravel()
 

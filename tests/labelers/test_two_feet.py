@@ -20,7 +20,9 @@ def _states(st: TwoFootModel, rng: np.random.Generator, n: int):
         lo = np.array([m.jnt_range[m.dof_jntid[d]][0] for d in st.joint_dofs])
         hi = np.array([m.jnt_range[m.dof_jntid[d]][1] for d in st.joint_dofs])
         r = rng.uniform(np.maximum(lo, -0.6), np.minimum(hi, 0.6))
-        yield r, rng.normal(0, 2, st.nr), rng.normal(0, 20, st.nr), rng.uniform(0.1, 0.9, 3)
+        load, beta, gamma = rng.uniform(0.1, 0.9, 3)  # a split within the cone and the sole
+        split = np.array([load, load * (2 * beta - 1), load * gamma])
+        yield r, rng.normal(0, 2, st.nr), rng.normal(0, 20, st.nr), split
 
 
 @pytest.mark.parametrize("name", MODELS)
@@ -67,9 +69,9 @@ def test_forces_equal_mujoco_inverse_dynamics(name: str, stance: str) -> None:
 
 @pytest.mark.parametrize("name", MODELS)
 def test_other_foot_wrench_stays_within_its_sole(name: str) -> None:
-    """The split's parametrisation: for load, beta, gamma in [0, 1] the other foot's normal
-    force is a share of the total, its friction inside the cone, its COP between its heel and
-    toe tip."""
+    """The split's parametrisation: for a load in [0, 1], |friction| <= load and 0 <= cop <= load
+    (the problems' linear rows) the other foot's normal force is that share of the total, its
+    friction inside the cone, its COP between its heel and toe tip."""
     model = load_model(name)
     st = TwoFootModel(model, "r")
     f = ca.Function("w", [st.r, st.rd, st.rdd, st.split, st.push],
@@ -81,6 +83,35 @@ def test_other_foot_wrench_stays_within_its_sole(name: str) -> None:
         assert abs(fx) <= st.mu * abs(fz) + 1e-9
         cop = mz / fz
         assert min(heel[0], tip[0]) - 1e-9 <= cop <= max(heel[0], tip[0]) + 1e-9
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_floor_clearance_is_mujocos_geom_to_floor_distance(name: str) -> None:
+    """The lowest of each geom's candidate points is MuJoCo's own distance from that geom to the
+    floor (``mj_geomDistance``), at random postures; every geom that can touch the floor but the
+    feet's is there."""
+    model = load_model(name)
+    st = TwoFootModel(model, "r")
+    heights = st.floor_clearance()
+    f = ca.Function("h", [st.r], [ca.vertcat(*[ca.mmin(v) for v in heights.values()])])
+    floor = model.geom("floor").id
+    touching = {
+        model.geom(g).name
+        for g in range(model.ngeom)
+        if model.geom_contype[g]
+        and g != floor
+        and model.geom_bodyid[g] not in (model.body("foot_r").id, model.body("foot_l").id)
+    }
+    assert set(heights) == touching and touching
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(3)
+    for r, rd, rdd, _ in _states(st, rng, 10):
+        data.qpos[:] = st.full(r, rd, rdd)[0]
+        mujoco.mj_kinematics(model, data)
+        ours = np.array(f(r)).ravel()
+        theirs = [mujoco.mj_geomDistance(model, data, model.geom(g).id, floor, 10.0, None)
+                  for g in heights]  # fmt: skip
+        np.testing.assert_allclose(ours, theirs, atol=1e-9)
 
 
 def test_unknown_side_and_body_are_refused() -> None:
