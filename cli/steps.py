@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from bobgym.labelers.steppability import ARMS, BOUNDARIES, stepping_models
@@ -29,6 +30,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--stance", choices=("r", "l"), default="r", help="stance leg (r)")
     p.add_argument("--arms", choices=ARMS, default="free", help="arms free or locked (free)")
     p.add_argument("--min-swing-time", type=float, default=None, help="s (default 0.2)")
+    p.add_argument("--trunk-pitch", type=float, default=None, metavar="DEG",
+                   help="bound the trunk pitch to +-DEG (a variant: no env has it)")  # fmt: skip
     p.add_argument("--boundaries", default=",".join(BOUNDARIES), help="subset of ss,ds,sub,cb1")
     p.add_argument("--spacing", type=float, default=None, help="x grid, m (a tenth of the foot)")
     p.add_argument("--max-points", type=int, default=None, help="cap points per outward chain")
@@ -49,6 +52,8 @@ def run(args: argparse.Namespace) -> int:
     from bobgym.parallel import check_workers
 
     extra = {} if args.min_swing_time is None else {"min_swing_time": args.min_swing_time}
+    if args.trunk_pitch is not None:
+        extra["trunk_pitch"] = math.radians(args.trunk_pitch)
     cfg = st.StepConfig(
         model=args.model, step_length=args.step_length, swing=args.swing, stance=args.stance,
         arms=args.arms, spacing=args.spacing, max_points=args.max_points,

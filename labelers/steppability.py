@@ -33,6 +33,7 @@ from bobgym import catalogue
 from bobgym.labelers import dataset as ds
 from bobgym.labelers.analysis.capture import sub as lip_sub
 from bobgym.labelers.analysis.lip import lip_params_from_model
+from bobgym.labelers.ocp.from_state import check_trunk_pitch
 from bobgym.labelers.ocp.lip_step import LipStepProblem
 from bobgym.labelers.ocp.stepping import MIN_SWING_TIME, TOUCHDOWN, StepProblem
 from bobgym.labelers.ocp.transcription import PointResult, Transcription
@@ -89,6 +90,7 @@ STEP_SCHEMA = pa.schema(
         ("swing_dz", pa.float64()),
         ("arms", pa.string()),
         ("min_swing_time", pa.float64()),
+        ("trunk_pitch", pa.float64()),  # rad: the upright-trunk variant's bound (null: none)
         ("torque_model", pa.string()),
         ("n_intervals", pa.int64()),
         ("mesh_power", pa.float64()),
@@ -97,7 +99,9 @@ STEP_SCHEMA = pa.schema(
     ]
 )
 #: the options a label set is made of: resuming with other values would mix two label sets
-SET_OPTIONS = ("stance", "step_length", "swing_dx", "swing_dz", "arms", "min_swing_time")
+SET_OPTIONS = (
+    "stance", "step_length", "swing_dx", "swing_dz", "arms", "min_swing_time", "trunk_pitch",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -117,6 +121,7 @@ class StepConfig:
     max_points: int | None = None
     n_intervals: int | None = None
     torque_model: str | None = None  # None: the model's own (models.strength)
+    trunk_pitch: float | None = None  # rad: the upright-trunk variant (None: no bound)
     extra: dict = field(default_factory=dict)  # more problem keywords (tests)
 
     def __post_init__(self) -> None:
@@ -138,6 +143,7 @@ class StepConfig:
             )
         if self.spacing is not None and not self.spacing > 0:
             raise ValueError(f"spacing must be > 0, got {self.spacing}")
+        check_trunk_pitch(self.trunk_pitch, family == catalogue.TWO_LEG)
 
     @property
     def family(self) -> str:
@@ -157,6 +163,7 @@ class StepConfig:
             "stance": self.stance, "step_length": float(self.step_length),
             "swing_dx": float(self.swing[0]), "swing_dz": float(self.swing[1]),
             "arms": self.arms, "min_swing_time": float(self.min_swing_time),
+            "trunk_pitch": None if self.trunk_pitch is None else float(self.trunk_pitch),
         }  # fmt: skip
 
 
@@ -180,7 +187,8 @@ def make_problem(cfg: StepConfig, kind: str, symmetric: bool = False):
         )
     return StepProblem(
         model, kind, stance=cfg.stance, lock=lock, torque_model=cfg.torque_model,
-        min_swing_time=cfg.min_swing_time, symmetric=symmetric, **cfg.extra,
+        min_swing_time=cfg.min_swing_time, symmetric=symmetric, trunk_pitch=cfg.trunk_pitch,
+        **cfg.extra,
     )  # fmt: skip
 
 

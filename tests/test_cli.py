@@ -36,6 +36,8 @@ def test_demo_renders_frames(tmp_path, capsys):
         (["demo", "--seconds", "-1"], "seconds must be positive"),
         (["demo", "--push", "-5"], "magnitude"),
         (["nonsense"], "invalid choice"),
+        (["steps", "--model", "lip", "--step-length", "0.3", "--trunk-pitch", "30"], "no trunk"),
+        (["steps", "--model", "darwin", "--step-length", "0.05", "--trunk-pitch", "0"], "(0, pi]"),
     ],
 )
 def test_user_errors_exit_2_with_one_line(args, message):

@@ -26,7 +26,8 @@ The remaining constraints are the standing BoB's: joint ranges and strengths (th
 model), joint speed limits where the model has them (the servos' no-load speed), the torso-hip
 coupling on the stance hip where there is a lumbar joint, the initial COM at ``(x, y)`` with zero
 vertical velocity and zero centroidal angular momentum, and the lean rule. ``lock`` holds joints
-at 0 (the paper's constrained arms).
+at 0 (the paper's constrained arms); ``trunk_pitch`` (rad) bounds the trunk's world pitch at
+every time either way, the upright-trunk variant of the state labeler.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ import mujoco
 import numpy as np
 
 from bobgym.labelers.model.two_feet import TwoFootModel
+from bobgym.labelers.ocp.from_state import check_trunk_pitch
 from bobgym.labelers.ocp.ipopt_options import QUIET
 from bobgym.labelers.ocp.transcription import BobProblem, Constraints
 from bobgym.labelers.ocp.wholebody import COP_TOL, COUPLING_EPS
@@ -80,6 +82,7 @@ class StepProblem(BobProblem):
         min_swing_time: float = MIN_SWING_TIME,
         max_horizon: float = MAX_HORIZON,
         fixed_horizon: float = HORIZON,
+        trunk_pitch: float | None = None,
     ) -> None:
         if kind not in KINDS:
             raise ValueError(f"unknown stepping problem {kind!r}; choose {', '.join(KINDS)}")
@@ -100,6 +103,7 @@ class StepProblem(BobProblem):
         self.lock, self.symmetric, self.final_com = tuple(lock), symmetric, final_com
         self.min_swing_time, self.max_horizon = min_swing_time, max_horizon
         self.fixed_horizon = fixed_horizon
+        self.trunk_pitch = check_trunk_pitch(trunk_pitch, True)
         self.strength = Strength(model, torque_model or default_torque_model(model))
         self.double = kind in ("ds", "cb1")  # a phase with load on the other foot
         nj = st.nr
@@ -194,6 +198,8 @@ class StepProblem(BobProblem):
         c.add("com above the fall height", o["com"][2] - self.fall_height, 0.0, np.inf, tol=1e-4)
         # and the other (the envs': a floor contact of any geom but the feet's), 1 mm clear
         c.add("non-foot geoms above the floor", o["clearance"], 0.0, np.inf, 5e-4, 1e-3)
+        if self.trunk_pitch is not None:  # the upright-trunk variant (no env has the rule)
+            c.add("trunk pitch", o["trunk"], -self.trunk_pitch, self.trunk_pitch, tol=1e-3)
         if self.double and not self.symmetric:  # touched down: the other foot flat, at rest, at
             # the step length (symmetric legs put it on the stance foot: the pins would repeat it)
             target = ca.vertcat(q[self.i_sl] + self.ankle0[0], self.ankle0[1], 0.0)

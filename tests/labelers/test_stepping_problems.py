@@ -97,6 +97,11 @@ def test_bad_problem_options_are_refused() -> None:
         StepProblem(model, "cb1", min_swing_time=2.0)
     with pytest.raises(ValueError, match="final_com"):
         StepProblem(model, "ds", final_com="away")
+    for bound in (0.0, 4.0):
+        with pytest.raises(ValueError, match="trunk-pitch bound must be in"):
+            StepProblem(model, "ss", trunk_pitch=bound)
+    with pytest.raises(ValueError, match="needs a whole-body model"):
+        st.StepConfig("lip", 0.3, trunk_pitch=1.0)
 
 
 def test_the_ds_continuation_s_ladder_doubles_to_the_step_length() -> None:
@@ -182,3 +187,32 @@ def test_the_stepping_problems_keep_the_com_above_the_env_s_fall(env_id: str) ->
     home[problem.i_T] = 1.0
     assert float(height(home)) == pytest.approx(env.home_com[1] - env.fall_height, abs=1e-9)
     env.close()
+
+
+def test_darwin_s_backward_ss_end_keeps_its_head_off_the_floor() -> None:
+    """DARwIn's backward SS end at the home COM folds forward until the head is down: without
+    the floor-clearance rows it went 25 mm into the floor (measured, docs/stepping.md); with them
+    every non-foot geom stays above it on the re-check grid, and the end is still a recovery."""
+    import casadi as ca
+
+    cfg = st.StepConfig("darwin", 0.057, swing=(0.0, 0.01), boundaries=("ss",))
+    problem = st.make_problem(cfg, "ss")
+    tr = st.transcription(cfg, problem)
+    res = st.solve_point(tr, st.parameters(cfg, problem, problem.home_x()), "min", None)
+    assert res.status == "ok", (res.status, res.worst)
+    assert -0.6 < res.value < -0.3
+    heights = problem.feet.floor_clearance()
+    lowest = ca.Function("low", [problem.feet.r], [ca.mmin(ca.vertcat(*heights.values()))])
+    _, q, _, _ = tr.spline(res.w, tr.substeps)
+    low = min(float(lowest(qi[: problem.n_joints])) for qi in q)
+    assert low > -5e-4  # the rows' re-check tolerance
+
+
+def test_a_label_set_of_another_trunk_bound_is_not_resumed(tmp_path) -> None:
+    """The trunk-pitch bound is one of a label set's options: rows without it are not resumed by
+    a sweep with it (one line naming the option)."""
+    free = st.StepConfig("darwin", 0.057)
+    rows = [free.set_options()]
+    st.check_set(rows, free, tmp_path)  # the same set: resumed
+    with pytest.raises(ValueError, match="holds trunk_pitch=None, this sweep has 1.0"):
+        st.check_set(rows, st.StepConfig("darwin", 0.057, trunk_pitch=1.0), tmp_path)
