@@ -55,6 +55,9 @@ MIN_SWING_TIME = 0.2  # s, cb1 and sub: the swing lasts at least this long
 PIN_TOL = 1e-3  # m, rad: the pinned foot's pose between the knots
 PIN_SLACK = 10.0  # cb1: the touch-down pins' bounds (m, rad) before the touch-down
 REST_DROP = 0.01  # m, the sampled COM height: the reference posture's lowered by 1 cm
+# m, every non-foot geom above the floor at the knots and interior points: at 1 mm the human's
+# hands, brought down to the floor by the forward SS end, dipped 2 mm between them
+CLEARANCE = 4e-3
 # the standing BoB's NLP margins (WholeBodyProblem): friction (of m g), COP (m)
 FRICTION_MARGIN, COP_MARGIN = 4e-3, 0.75 * COP_TOL
 
@@ -196,8 +199,9 @@ class StepProblem(BobProblem):
         # the stepping envs' fall (bobgym's, not the paper's): without it an optimum may end
         # lying on the floor, "at rest" (docs/stepping.md)
         c.add("com above the fall height", o["com"][2] - self.fall_height, 0.0, np.inf, tol=1e-4)
-        # and the other (the envs': a floor contact of any geom but the feet's), 1 mm clear
-        c.add("non-foot geoms above the floor", o["clearance"], 0.0, np.inf, 5e-4, 1e-3)
+        # and the other (the envs': a floor contact of any geom but the feet's): CLEARANCE at the
+        # points, so that the spline between them stays above the floor (re-checked to 1 mm)
+        c.add("non-foot geoms above the floor", o["clearance"], 0.0, np.inf, 1e-3, CLEARANCE)
         if self.trunk_pitch is not None:  # the upright-trunk variant (no env has the rule)
             c.add("trunk pitch", o["trunk"], -self.trunk_pitch, self.trunk_pitch, tol=1e-3)
         if self.double and not self.symmetric:  # touched down: the other foot flat, at rest, at

@@ -205,7 +205,7 @@ def test_darwin_s_backward_ss_end_keeps_its_head_off_the_floor() -> None:
     lowest = ca.Function("low", [problem.feet.r], [ca.mmin(ca.vertcat(*heights.values()))])
     _, q, _, _ = tr.spline(res.w, tr.substeps)
     low = min(float(lowest(qi[: problem.n_joints])) for qi in q)
-    assert low > -5e-4  # the rows' re-check tolerance
+    assert low > -1e-3  # the rows' re-check tolerance
 
 
 def test_a_label_set_of_another_trunk_bound_is_not_resumed(tmp_path) -> None:
