@@ -33,7 +33,7 @@ import casadi as ca
 import mujoco
 import numpy as np
 
-from bobgym.labelers.model.dynamics import RigidBodyModel
+from bobgym.labelers.model.dynamics import RigidBodyModel, _quat_to_mat
 from bobgym.labelers.model.stance import BodyTerms
 from bobgym.models import custom_numeric
 from bobgym.models.posture import pitch, pitch_coefficients
@@ -192,9 +192,7 @@ class TwoFootModel:
             body = int(m.geom_bodyid[g])
             if g == floor or body in feet or not touches:
                 continue
-            rot = np.zeros(9)
-            mujoco.mju_quat2Mat(rot, m.geom_quat[g])
-            rot, centre, size = rot.reshape(3, 3), m.geom_pos[g], m.geom_size[g]
+            rot, centre, size = _quat_to_mat(m.geom_quat[g]), m.geom_pos[g], m.geom_size[g]
             kind = int(m.geom_type[g])
             if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
                 points, radius = [centre], size[0]
