@@ -11,8 +11,10 @@ the observation (and the model's fixed parameters):
   the support feet do not move (high weight); the whole-body COM x follows the linear inverted
   pendulum ``xdd = omega^2 (x - p)`` with the COP ``p = xi + k_xi (xi - x_ref)`` clipped to the
   support (``xi = x + xd / omega`` the capture point, ``omega = sqrt(g / z_com)``); the pelvis
-  pitch, the knees (slightly bent, off the straight-leg limit), the torso and the arms are held by
-  PD at home; a swing foot follows its trajectory (ankle x, z and a level sole).
+  pitch, the knees (bent ``knee_bend``: a leg lifted off a near-straight knee is at its singularity,
+  where the lift asks huge knee accelerations that spin DARwIn's light legs past its servos'
+  speed within one 10 ms control period), the torso and the arms are held by PD at home; a swing
+  foot follows its trajectory (ankle x, z and a level sole).
 - **Torques.** ``tau = M qacc + bias - J_c^T f`` (MuJoCo's mass matrix and bias forces, so
   gravity and the light links' couplings are compensated exactly), the contact wrenches ``f`` of
   the support feet balancing the floating root, split between two feet by a regularised least
@@ -26,7 +28,10 @@ the observation (and the model's fixed parameters):
   a forward fall / the front one for a backward fall, the less loaded when side by side), moves its
   ankle along a smooth arc to ``xi`` plus a margin (at most ``max_step`` from the stance ankle;
   the target follows ``xi`` during the first 60 % of the swing), lowers it until it touches down,
-  then balances in double support over both feet. It takes at most one step.
+  then balances in double support over both feet: both stay supports (a heel or toe lifting a few
+  mm does not drop one, which would move the COP reference to the other foot and back) and the
+  knees are held at their touch-down angles (not pulled back to ``knee_bend`` while the body comes
+  down onto the new foot). It takes at most one step.
 """
 
 from __future__ import annotations
@@ -61,7 +66,7 @@ class SteppingController:
         max_step: float = 0.6,
         swing_time: float = 1.2,
         lift: float = 0.06,
-        knee_bend: float = 0.15,
+        knee_bend: float = 0.5,
         allow_step: bool = True,
     ):
         env = env.unwrapped
@@ -104,7 +109,7 @@ class SteppingController:
         self.max_step = max_step * self.leg_length
         self.swing_time = swing_time * self.t_scale
         self.lift = lift * self.leg_length
-        self.knee_ref = knee_bend
+        self.knee_bend = knee_bend
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
         self._jcom = np.zeros((3, m.nv))
@@ -120,6 +125,7 @@ class SteppingController:
         self.t0 = 0.0
         self.start = None
         self.target_x = None
+        self.knee_ref = dict.fromkeys(SIDES, self.knee_bend)
 
     # --- the state from the observation ---------------------------------------------------------
     def _rebuild(self, obs: np.ndarray) -> dict:
@@ -258,6 +264,8 @@ class SteppingController:
             self._advance_swing(st, xi)
         if self.phase == SWING:
             supports = [self.stance_foot]
+        elif self.phase == DOUBLE:
+            supports = list(SIDES)
         else:
             supports = [s for s in SIDES if feet[s][1] < 0.2 * self.lift] or [st["stance"]]
         # COM x: the ankle strategy, the COP driven by the capture point
@@ -276,10 +284,10 @@ class SteppingController:
         for s in supports:
             row = np.zeros(m.nv)
             row[self.knee[s]] = 1.0
-            tasks.append((row, self._pd(self.knee[s], self.knee_ref), 0.3))
+            tasks.append((row, self._pd(self.knee[s], self.knee_ref[s]), 0.3))
         if self.phase == SWING:
             tasks += self._swing_tasks(st)
-        else:  # a lifted foot (a single-support start, or after the step) is put down flat
+        else:  # a lifted foot (e.g. a single-support start without a step) is put down flat
             for side in SIDES:
                 if side not in supports:
                     tasks += self._put_down(side)
@@ -335,6 +343,7 @@ class SteppingController:
         rel = feet[self.swing] - feet[stance]
         if s > 0.5 and st["contact"][self.swing] and rel[1] < 0.2 * self.lift:
             self.phase = DOUBLE
+            self.knee_ref = {side: float(self.data.qpos[self.knee[side]]) for side in SIDES}
 
     def _swing_point(self):
         """The swing ankle's target (x, z) relative to the stance ankle, and its velocity and

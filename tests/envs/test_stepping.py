@@ -165,7 +165,7 @@ def run_pulse(env_id, magnitude, allow_step):
 
 
 def test_the_baseline_recovers_from_a_pulse_above_its_no_step_limit_with_one_step():
-    """HumanStep: the no-step limit (benchmarks/stepping_baseline.py) is about 190 N x 0.1 s;
+    """HumanStep: the no-step limit (benchmarks/stepping_baseline.py) is about 204 N x 0.1 s;
     at 210 N the ankle strategy alone fails, one capture-point step recovers."""
     terminated, info = run_pulse("HumanStep-v0", 210.0, allow_step=False)
     assert not info["success"]
@@ -175,10 +175,12 @@ def test_the_baseline_recovers_from_a_pulse_above_its_no_step_limit_with_one_ste
     assert info["support"] == "ds"
 
 
-def test_darwin_baseline_steps_but_does_not_yet_recover():
-    """DarwinStep: just above its no-step limit (about 9 N x 0.1 s) the baseline does take a
-    forward step (the swing foot lands ahead), but does not come to rest after it (the double
-    support after the landing chatters and it falls or steps again): measured, not desired."""
-    terminated, info = run_pulse("DarwinStep-v0", 10.0, allow_step=True)
-    assert info["steps"] >= 1
-    assert terminated and not info["success"]
+def test_darwin_baseline_recovers_from_a_pulse_above_its_no_step_limit_with_one_step():
+    """DarwinStep: the no-step limit (benchmarks/stepping_baseline.py) is about 9 N x 0.1 s, the
+    one-step limit about 14 N; at 12 N the ankle strategy alone fails, one step recovers."""
+    terminated, info = run_pulse("DarwinStep-v0", 12.0, allow_step=False)
+    assert not info["success"]
+    terminated, info = run_pulse("DarwinStep-v0", 12.0, allow_step=True)
+    assert not terminated, info["reason"]
+    assert info["steps"] == 1 and info["success"]
+    assert info["support"] == "ds"
