@@ -253,8 +253,8 @@ def solve_point(tr: Transcription, par: np.ndarray, direction: str, warm) -> Poi
         w0 = problem.guess(par[0], par[1], tr.t, par)
         return tr.solve_state(par, sign, free, w0)
     res = tr.solve_state(par, sign, free, warm.w, warm.multipliers)
-    if res.status in ("ok", "infeasible"):
-        return res
+    if res.status in ("ok", "infeasible") or warm.multipliers is None:
+        return res  # without multipliers a retry would be the same solve again
     retry = tr.solve_state(par, sign, free, warm.w, warm.multipliers, monotone=True)
     retry.solve_s += res.solve_s
     retry.iterations += res.iterations
@@ -280,8 +280,10 @@ def ds_continuation(
     with its status (the time of every solve counted)."""
     x = float(par[0])
     tied = make_problem(cfg, "ds", symmetric=True)
-    res = solve_point(transcription(cfg, tied), tied.parameters(x, cfg.swing, 0.0), direction, None)
-    res.multipliers = None  # the tied problem's rows: not the untied one's
+    tied_tr = transcription(cfg, tied)
+    res = solve_point(tied_tr, tied.parameters(x, cfg.swing, 0.0), direction, None)
+    if res.multipliers is not None:  # on the rows the two problems share
+        res.multipliers = tr.carry_multipliers(tied_tr, res.multipliers)
     spent_s, iterations = res.solve_s, res.iterations
     rungs, k, last, halvings = ladder(cfg), 0, 0.0, 0
     while res.status == "ok" and k < len(rungs):

@@ -255,6 +255,7 @@ class Transcription:
         self._ic = ca.Function("ic", [q, qd, qdd, pin], [ca.cse(ic.stacked())])
         self._fc = ca.Function("fc", [q, qd, qdd, pin], [ca.cse(fc.stacked())])
         self.ic_lb, self.ic_ub, self.ic_tol = np.array(ic.lb), np.array(ic.ub), np.array(ic.tol)
+        self._ic_names, self._fc_names = ic.names, fc.names
         self.fc_lb, self.fc_ub, self.fc_tol = np.array(fc.lb), np.array(fc.ub), np.array(fc.tol)
         lbq, ubq = problem.q_bounds()
         self.limited = np.flatnonzero(np.isfinite(lbq) | np.isfinite(ubq))  # joints with ranges
@@ -312,6 +313,40 @@ class Transcription:
         ubg += [self.ic_ub, self.fc_ub]
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         return g
+
+    def row_keys(self) -> list[tuple]:
+        """One key per NLP constraint row, in :meth:`_constraints`' order: where two
+        transcriptions' keys are equal, the rows are the same constraint at the same point (the
+        knot equations by index, the others by block, point, name and occurrence)."""
+        n, nv = self.n, self.problem.nv
+
+        def named(names: list[str], *where) -> list[tuple]:
+            seen: dict[str, int] = {}
+            out = []
+            for name in names:
+                seen[name] = seen.get(name, -1) + 1
+                out.append((*where, name, seen[name]))
+            return out
+
+        keys = [("knot", i) for i in range(2 * nv * n)]
+        for p in range(n + 1):
+            keys += named(self.path_names, "path", p)
+        limited = [self.problem.coordinate_names[i] for i in self.limited]
+        for j in range(1, self.interior_points + 1):
+            for p in range(n):
+                keys += named(self.path_names, "interior", j, p)
+            keys += [("range", j, p, name) for p in range(n) for name in limited]
+        return keys + named(self._ic_names, "initial") + named(self._fc_names, "final")
+
+    def carry_multipliers(self, other: Transcription, multipliers: Pair) -> Pair:
+        """``other``'s multipliers (same decision vector) as this NLP's: its rows' where the
+        rows are the same (:meth:`row_keys`), 0 for this NLP's other rows."""
+        lam_x, lam_g = (np.asarray(m, dtype=float) for m in multipliers)
+        if lam_x.shape != self.lbw.shape:
+            raise ValueError(f"need {self.lbw.size} bound multipliers, got {lam_x.size}")
+        index = {k: i for i, k in enumerate(other.row_keys())}
+        src = np.array([index.get(k, -1) for k in self.row_keys()])
+        return lam_x.copy(), np.where(src >= 0, lam_g[np.maximum(src, 0)], 0.0)
 
     def _scheduled(self, bounds: Pair, shape: np.ndarray) -> Pair:
         """Path bounds ``(ncon, npoints)`` at points of the given schedule shape: ``bounds``

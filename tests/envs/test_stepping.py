@@ -165,11 +165,12 @@ def run_pulse(env_id, magnitude, allow_step):
 
 
 def test_the_baseline_recovers_from_a_pulse_above_its_no_step_limit_with_one_step():
-    """HumanStep: the no-step limit (benchmarks/stepping_baseline.py) is about 204 N x 0.1 s;
-    at 210 N the ankle strategy alone fails, one capture-point step recovers."""
-    terminated, info = run_pulse("HumanStep-v0", 210.0, allow_step=False)
+    """HumanStep: the limits (benchmarks/stepping_baseline.py) are about 204 N x 0.1 s without a
+    step and 368 N with one; at 250 N the ankle strategy alone fails, one capture-point step
+    recovers."""
+    terminated, info = run_pulse("HumanStep-v0", 250.0, allow_step=False)
     assert not info["success"]
-    terminated, info = run_pulse("HumanStep-v0", 210.0, allow_step=True)
+    terminated, info = run_pulse("HumanStep-v0", 250.0, allow_step=True)
     assert not terminated, info["reason"]
     assert info["steps"] == 1 and info["success"]
     assert info["support"] == "ds"

@@ -127,7 +127,8 @@ def test_a_cold_two_legged_ds_point_starts_tied_and_walks_the_ladder(monkeypatch
         calls.append((tr.problem.symmetric, step, None if warm is None else warm.w[0], warm))
         status = "max_iter" if fails[0](step) else "ok"
         w = np.full(3 * tr.problem.nv, step)  # the warm start says which rung it came from
-        return PointResult(status, 0.3, 0.3, 2.0, 10, 0.1, "pin", w, np.ones(3))
+        lam = (np.zeros(tr.lbw.size), np.ones(tr.lbg.size))
+        return PointResult(status, 0.3, 0.3, 2.0, 10, 0.1, "pin", w, lam)
 
     monkeypatch.setattr(st, "solve_point", fake)
     cfg = st.StepConfig("darwin", 0.057, boundaries=("ds",), max_points=1)
@@ -150,15 +151,44 @@ def test_a_cold_two_legged_ds_point_starts_tied_and_walks_the_ladder(monkeypatch
         assert [c[1] for c in calls] == pytest.approx(steps)
         assert [c[2] for c in calls] == pytest.approx(warm_from)
         assert [c[0] for c in calls] == [True] + [False] * (len(steps) - 1)
-        assert calls[1][3].multipliers is None  # the tied problem's rows are not the untied's
-        assert all(c[3].multipliers is not None for c in calls[2:])
+        carried = calls[1][3].multipliers[1]  # the tied problem's, on the rows they share
+        assert 0 < carried.sum() < carried.size and set(carried) == {0.0, 1.0}
+        assert all(c[3].multipliers[1].all() for c in calls[2:])
         assert rows[0]["status"] == status and rows[0]["solve_s"] == 2.0 * len(steps)
 
 
-@pytest.mark.slow
+def test_the_tied_multipliers_carry_over_to_the_rows_the_untied_problem_shares() -> None:
+    """The continuation's first rung starts from the tied optimum's multipliers: a row gets the
+    tied row with its key (the same constraint at the same point: the same bounds), the rows the
+    tied problem lacks (the front foot's pin) get 0."""
+    cfg = st.StepConfig("darwin", 0.057, boundaries=("ds",))
+    untied = st.transcription(cfg, st.make_problem(cfg, "ds"))
+    tied = st.transcription(cfg, st.make_problem(cfg, "ds", symmetric=True))
+    keys, tied_keys = untied.row_keys(), tied.row_keys()
+    assert (len(keys), len(tied_keys)) == (untied.lbg.size, tied.lbg.size)
+    assert len(set(keys)) == len(keys)
+    lam_x = np.linspace(-1.0, 1.0, tied.lbw.size)
+    lam_g = np.arange(1.0, tied.lbg.size + 1)
+    cx, cg = untied.carry_multipliers(tied, (lam_x, lam_g))
+    assert np.array_equal(cx, lam_x)
+    src = {k: i for i, k in enumerate(tied_keys)}
+    shared = np.array([k in src for k in keys])
+    pins = np.array([k[-2] == "touch-down pin" for k in keys])
+    assert pins.any() and not (shared & pins).any() and np.all(cg[~shared] == 0.0)
+    i = np.array([src[k] for k in keys if k in src])
+    assert np.array_equal(cg[shared], lam_g[i])
+    assert np.array_equal(untied.lbg[shared], tied.lbg[i])
+    assert np.array_equal(untied.ubg[shared], tied.ubg[i])
+    same = untied.carry_multipliers(untied, (np.ones(untied.lbw.size), np.arange(len(keys))))
+    assert np.array_equal(same[1], np.arange(len(keys)))
+    with pytest.raises(ValueError, match="bound multipliers"):
+        untied.carry_multipliers(tied, (lam_x[:-1], lam_g))
+
+
 def test_darwin_s_ds_point_at_a_short_step_converges_by_continuation() -> None:
     """Measured: a cold untied DARwIn DS solve at 0.01 m ends max_iter (500 iterations); the
-    tied start and one rung (4 mm, below the first) converge and pass the re-check."""
+    tied start and one rung (4 mm, below the first), warm from the tied multipliers, converge
+    and pass the re-check (about a minute; without the multipliers, unfinished after 13 min)."""
     cfg = st.StepConfig("darwin", 0.004, boundaries=("ds",), max_points=1)
     problem = st.make_problem(cfg, "ds")
     tr = st.transcription(cfg, problem)
