@@ -238,6 +238,24 @@ def test_darwin_s_backward_ss_end_keeps_its_head_off_the_floor() -> None:
     assert low > -1e-3  # the rows' re-check tolerance
 
 
+def test_darwin_s_sub_is_above_its_ss_bsb_and_steps_in_the_shortest_swing() -> None:
+    """One point behind the home COM (x = -0.011 m, swing ankle 1 cm up): a state that can come
+    to rest in single support can also step, so the paper's SUB is above the SS BSB's end
+    (measured 1.18 against 0.58 m/s, docs/stepping.md); nothing slows the body before the step,
+    so it takes the shortest swing the problem allows."""
+    cfg = st.StepConfig("darwin", 0.057, swing=(0.0, 0.01), boundaries=("ss", "sub"))
+    x = -0.011291
+    ends = {}
+    for kind in ("ss", "sub"):
+        problem = st.make_problem(cfg, kind)
+        tr = st.transcription(cfg, problem)
+        ends[kind] = st.solve_point(tr, st.parameters(cfg, problem, x), "max", None)
+        assert ends[kind].status == "ok", (kind, ends[kind].status, ends[kind].worst)
+    assert 0.4 < ends["ss"].value < ends["sub"].value - 0.3
+    t_step = ends["sub"].w[problem.i_T]
+    assert t_step == pytest.approx(cfg.min_swing_time, abs=5e-3)
+
+
 def test_a_label_set_of_another_trunk_bound_is_not_resumed(tmp_path) -> None:
     """The trunk-pitch bound is one of a label set's options: rows without it are not resumed by
     a sweep with it (one line naming the option)."""
