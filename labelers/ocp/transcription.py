@@ -255,8 +255,8 @@ class Transcription:
         self._ic = ca.Function("ic", [q, qd, qdd, pin], [ca.cse(ic.stacked())])
         self._fc = ca.Function("fc", [q, qd, qdd, pin], [ca.cse(fc.stacked())])
         self.ic_lb, self.ic_ub, self.ic_tol = np.array(ic.lb), np.array(ic.ub), np.array(ic.tol)
-        self._ic_names, self._fc_names = ic.names, fc.names
         self.fc_lb, self.fc_ub, self.fc_tol = np.array(fc.lb), np.array(fc.ub), np.array(fc.tol)
+        self._ic_names, self._fc_names = ic.names, fc.names  # row_keys
         lbq, ubq = problem.q_bounds()
         self.limited = np.flatnonzero(np.isfinite(lbq) | np.isfinite(ubq))  # joints with ranges
         self._q_nlp_bounds = (lbq + JOINT_RANGE_MARGIN, ubq - JOINT_RANGE_MARGIN)

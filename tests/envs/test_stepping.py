@@ -164,24 +164,23 @@ def run_pulse(env_id, magnitude, allow_step):
     return terminated, info
 
 
-def test_the_baseline_recovers_from_a_pulse_above_its_no_step_limit_with_one_step():
-    """HumanStep: the limits (benchmarks/stepping_baseline.py) are about 204 N x 0.1 s without a
-    step and 368 N with one; at 250 N the ankle strategy alone fails, one capture-point step
-    recovers."""
-    terminated, info = run_pulse("HumanStep-v0", 250.0, allow_step=False)
+@pytest.mark.parametrize(
+    "env_id, magnitude",
+    [
+        # limits (benchmarks/stepping_baseline.py, N x 0.1 s): about 204 without a step, 368 with
+        ("HumanStep-v0", 250.0),
+        # about 9 without a step, 14 with one
+        ("DarwinStep-v0", 12.0),
+    ],
+)
+def test_the_baseline_recovers_from_a_pulse_above_its_no_step_limit_with_one_step(
+    env_id, magnitude
+):
+    """Between its no-step and one-step limits the ankle strategy alone fails, one
+    capture-point step recovers, ending in double support."""
+    terminated, info = run_pulse(env_id, magnitude, allow_step=False)
     assert not info["success"]
-    terminated, info = run_pulse("HumanStep-v0", 250.0, allow_step=True)
-    assert not terminated, info["reason"]
-    assert info["steps"] == 1 and info["success"]
-    assert info["support"] == "ds"
-
-
-def test_darwin_baseline_recovers_from_a_pulse_above_its_no_step_limit_with_one_step():
-    """DarwinStep: the no-step limit (benchmarks/stepping_baseline.py) is about 9 N x 0.1 s, the
-    one-step limit about 14 N; at 12 N the ankle strategy alone fails, one step recovers."""
-    terminated, info = run_pulse("DarwinStep-v0", 12.0, allow_step=False)
-    assert not info["success"]
-    terminated, info = run_pulse("DarwinStep-v0", 12.0, allow_step=True)
+    terminated, info = run_pulse(env_id, magnitude, allow_step=True)
     assert not terminated, info["reason"]
     assert info["steps"] == 1 and info["success"]
     assert info["support"] == "ds"

@@ -245,14 +245,15 @@ def test_darwin_s_sub_is_above_its_ss_bsb_and_steps_in_the_shortest_swing() -> N
     so it takes the shortest swing the problem allows."""
     cfg = st.StepConfig("darwin", 0.057, swing=(0.0, 0.01), boundaries=("ss", "sub"))
     x = -0.011291
-    ends = {}
+    ends, t_step = {}, None
     for kind in ("ss", "sub"):
         problem = st.make_problem(cfg, kind)
         tr = st.transcription(cfg, problem)
-        ends[kind] = st.solve_point(tr, st.parameters(cfg, problem, x), "max", None)
-        assert ends[kind].status == "ok", (kind, ends[kind].status, ends[kind].worst)
-    assert 0.4 < ends["ss"].value < ends["sub"].value - 0.3
-    t_step = ends["sub"].w[problem.i_T]
+        res = st.solve_point(tr, st.parameters(cfg, problem, x), "max", None)
+        assert res.status == "ok", (kind, res.status, res.worst)
+        ends[kind] = res.value
+        t_step = res.w[problem.i_T]  # the horizon coordinate at knot 0: the sub's t_step
+    assert 0.4 < ends["ss"] < ends["sub"] - 0.3
     assert t_step == pytest.approx(cfg.min_swing_time, abs=5e-3)
 
 
