@@ -29,7 +29,12 @@ from bobgym import catalogue
 from bobgym.labelers.bob import bob_model, transcription_options
 from bobgym.labelers.ocp.from_state import UPRIGHT_MARGIN, StateProblem, check_trunk_pitch
 from bobgym.labelers.ocp.lip_problem import LipProblem
-from bobgym.labelers.ocp.transcription import JOINT_RANGE_MARGIN, PointResult, Transcription
+from bobgym.labelers.ocp.transcription import (
+    JOINT_RANGE_MARGIN,
+    POLISH,
+    PointResult,
+    Transcription,
+)
 from bobgym.labelers.ocp.wholebody import WholeBodyProblem
 from bobgym.labelers.trajectory import Recovery, motion
 from bobgym.models import load_model
@@ -44,10 +49,9 @@ STANCE_RATE_TOL = 0.05  # m/s: and move this fast against it (soft contacts cree
 # rad beyond a joint range still accepted (and clipped): MuJoCo's joint limits are soft, and a
 # joint pressed into its stop sits a few mrad past it (the flat baseline's knee: 2.8 mrad)
 RANGE_TOL = 0.01
-# An optimum that fails the re-check between knots (the COP at a foot edge, mostly) is polished:
-# a recovery from POLISH times its impulse (a ray's end: 1 % of its scale inwards) with the
-# smoothness objective alone, whose impulse or scale is then the label (a bound within 1 %)
-POLISH = 0.99
+# An optimum that fails the re-check between knots (the COP at a foot edge, mostly) is polished
+# (POLISH): a recovery from POLISH times its impulse (a ray's end: 1 % of its scale inwards),
+# whose impulse or scale is then the label
 # m: a replay's plan (any margin) ends this far above the rest rule's least COM height: the
 # tracked posture settles a few mm off the plan's, and the optimum rides the rule's edge
 REPLAY_UPRIGHT_MARGIN = 0.01

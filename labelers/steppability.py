@@ -35,8 +35,8 @@ from bobgym.labelers.analysis.capture import sub as lip_sub
 from bobgym.labelers.analysis.lip import lip_params_from_model
 from bobgym.labelers.ocp.from_state import check_trunk_pitch
 from bobgym.labelers.ocp.lip_step import LipStepProblem
-from bobgym.labelers.ocp.stepping import MIN_SWING_TIME, TOUCHDOWN, StepProblem
-from bobgym.labelers.ocp.transcription import PointResult, Transcription
+from bobgym.labelers.ocp.stepping import MIN_SWING_TIME, SPLIT, TOUCHDOWN, StepProblem
+from bobgym.labelers.ocp.transcription import POLISH, PointResult, Transcription
 from bobgym.models import custom_numeric, load_model, model_hash
 from bobgym.models.posture import home_com
 from bobgym.parallel import check_workers, map_tasks
@@ -244,21 +244,55 @@ def _torque_model(problem) -> str:
 
 def solve_point(tr: Transcription, par: np.ndarray, direction: str, warm) -> PointResult:
     """One point, warm-started from a neighbour's result ``warm`` when there is one; a failed
-    warm start other than by local infeasibility is retried with the monotone barrier."""
+    warm start other than by local infeasibility is retried with the monotone barrier, and an
+    optimum that fails the re-check is polished (:func:`polish`)."""
     problem = tr.problem
     nz = 3 * problem.nv
     free = (np.full(nz, -np.inf), np.full(nz, np.inf))
     sign = SIGN[direction]
     if warm is None:
         w0 = problem.guess(par[0], par[1], tr.t, par)
-        return tr.solve_state(par, sign, free, w0)
-    res = tr.solve_state(par, sign, free, warm.w, warm.multipliers)
-    if res.status in ("ok", "infeasible") or warm.multipliers is None:
-        return res  # without multipliers a retry would be the same solve again
-    retry = tr.solve_state(par, sign, free, warm.w, warm.multipliers, monotone=True)
-    retry.solve_s += res.solve_s
-    retry.iterations += res.iterations
-    return retry
+        res = tr.solve_state(par, sign, free, w0)
+    else:
+        res = tr.solve_state(par, sign, free, warm.w, warm.multipliers)
+        if res.status not in ("ok", "infeasible") and warm.multipliers is not None:
+            # (without multipliers a retry would be the same solve again)
+            retry = tr.solve_state(par, sign, free, warm.w, warm.multipliers, monotone=True)
+            res = _spent(retry, res)
+    return polish(tr, par, direction, res) if res.status == "failed_check" else res
+
+
+def polish(tr: Transcription, par: np.ndarray, direction: str, res: PointResult) -> PointResult:
+    """An optimum ``res`` that failed the re-check between points, polished: a recovery from its
+    own initial posture with the joints' rates scaled so that the initial COM x-velocity moves
+    1 - POLISH of its size inwards (the COM velocity, its vertical part and the angular momentum
+    are linear in the rates at a fixed posture, so the other initial rows still hold), the
+    horizon kept, the smoothness objective alone, warm from it. Its value is the label (a bound
+    within 1 %, on the safe side); it carries the optimum's multipliers, for the neighbours'
+    warm starts (its own are of another objective)."""
+    problem, v = tr.problem, res.objective_velocity
+    sign = SIGN[direction]
+    if v == 0.0:
+        return res
+    c = (v - sign * (1.0 - POLISH) * abs(v)) / v  # the rates' factor
+    nv = problem.nv
+    force = [problem.coordinate_names.index(n) for n in SPLIT if n in problem.coordinate_names]
+    state = np.setdiff1d(np.arange(nv), force)  # the joints (and the constant coordinates)
+    lo, hi = np.full(3 * nv, -np.inf), np.full(3 * nv, np.inf)
+    lo[state] = hi[state] = res.w[state]
+    lo[nv + state] = hi[nv + state] = c * res.w[nv + state]
+    polished = _spent(tr.solve_state(par, 0.0, (lo, hi), res.w), res)
+    if polished.status != "ok":
+        return res  # the optimum's failure stands
+    polished.multipliers = res.multipliers
+    return polished
+
+
+def _spent(res: PointResult, before: PointResult) -> PointResult:
+    """``res`` with the time and iterations of an earlier attempt added."""
+    res.solve_s += before.solve_s
+    res.iterations += before.iterations
+    return res
 
 
 def ladder(cfg: StepConfig) -> list[float]:
@@ -317,8 +351,10 @@ def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[
             par = _with_x(problem, base, x)
             k = (cfg.model, round(x, 4), round(y, 4), f"{kind}:{direction}")
             if k in done:
-                row = done[k]
-                warm = None if row["status"] != "ok" else warm
+                row, w = done[k]
+                warm = _stored(row, w, tr.lbw.size)
+                if i == 0 and j == 0:
+                    origin = warm
             else:
                 cold_ds = warm is None and kind == "ds" and cfg.family == catalogue.TWO_LEG
                 if cold_ds and cfg.step_length > 0:  # a cold untied start does not converge
@@ -342,6 +378,16 @@ def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[
     return rows
 
 
+def _stored(row: dict, w: list | None, size: int) -> PointResult | None:
+    """A resumed point as a warm start for its neighbours (its stored solution of ``size``
+    values, no multipliers), or None without one."""
+    if row["status"] != "ok" or w is None or len(w) != size:
+        return None
+    value = float(row["value"])
+    return PointResult("ok", value, value, 0.0, 0, row["violation"], row["worst_constraint"],
+                       np.asarray(w, dtype=float))  # fmt: skip
+
+
 def _with_x(problem, par: np.ndarray, x: float) -> np.ndarray:
     out = np.array(par, dtype=float)
     out[0], out[2] = x, problem.lean_sign(x)
@@ -361,9 +407,10 @@ def run_steps(
     h = model_hash(cfg.model)
     done: dict = {}
     if out is not None:
-        rows, _ = ds.read_all(Path(out), cfg.model, h, STEP_SCHEMA)
+        rows, trajs = ds.read_all(Path(out), cfg.model, h, STEP_SCHEMA)
         check_set(rows, cfg, Path(out))
-        done = {ds.key(r): r for r in rows}
+        w = {ds.key(t): t["w"] for t in trajs}
+        done = {ds.key(r): (r, w.get(ds.key(r))) for r in rows}
     jobs = chains(cfg)
     outs = str(out) if out is not None else None
     on_result = (lambda rs: progress(len(rs))) if progress else None

@@ -58,6 +58,8 @@ REST_DROP = 0.01  # m, the sampled COM height: the reference posture's lowered b
 # m, every non-foot geom above the floor at the knots and interior points: at 1 mm the human's
 # hands, brought down to the floor by the forward SS end, dipped 2 mm between them
 CLEARANCE = 4e-3
+#: the double support's coordinates of the other foot's wrench: normal force, friction, COP
+SPLIT = ("load", "friction", "cop")
 # the standing BoB's NLP margins (WholeBodyProblem): friction (of m g), COP (m)
 FRICTION_MARGIN, COP_MARGIN = 4e-3, 0.75 * COP_TOL
 
@@ -111,7 +113,7 @@ class StepProblem(BobProblem):
         self.double = kind in ("ds", "cb1")  # a phase with load on the other foot
         nj = st.nr
         self.n_joints = nj
-        names = list(st.names) + (["load", "friction", "cop"] if self.double else []) + ["T", "sl"]
+        names = list(st.names) + (list(SPLIT) if self.double else []) + ["T", "sl"]
         self._names = names
         self.nv = len(names)
         self.i_T, self.i_sl = self.nv - 2, self.nv - 1

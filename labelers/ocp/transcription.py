@@ -37,6 +37,10 @@ from bobgym.models.posture import home_com
 DIRECTIONS = {"max": 1.0, "min": -1.0}
 JOINT_RANGE_TOL = 1e-4  # rad, re-check tolerance on the joint ranges between knots
 JOINT_RANGE_MARGIN = 5e-4  # rad, the NLP keeps the knots this far inside the joint ranges
+# An optimum that fails the re-check between knots is polished: a recovery from a state POLISH
+# of the way to the optimum's (1 % inwards), the smoothness objective alone; its value is then the
+# label (a bound within 1 %, on the safe side)
+POLISH = 0.99
 PULSE_RAMP = 2e-3  # s, the pulse's ramp down at its end: one physics step of the envs
 # s: a given initial state may hold a joint at its range's end (the knee straight); over the
 # first RANGE_RELAX_S the knots and the spline keep to the range itself, not its margin

@@ -95,3 +95,68 @@ def test_bad_label_sets_are_refused() -> None:
         st.StepConfig("lip", 0.3, boundaries=("ss", "cb2"))
     with pytest.raises(ValueError, match="arms"):
         st.StepConfig("lip", 0.3, arms="tied")
+
+
+@pytest.mark.parametrize(("kind", "direction"), [("ss", "max"), ("ss", "min"), ("cb1", "max")])
+def test_an_optimum_that_fails_the_recheck_is_polished_inwards(
+    kind: str, direction: str, closed, monkeypatch
+) -> None:
+    """An extreme whose optimum "fails" its re-check gives way to a verified recovery from 1 %
+    less initial velocity at the same posture (status ok, the closed form's end moved inwards),
+    which keeps the optimum's multipliers for the neighbours; a failing polish keeps the failure."""
+    tr = _transcription(kind)
+    solve = tr.solve_state
+    calls = []
+
+    def failing(par, sign, *args, **kwargs):
+        res = solve(par, sign, *args, **kwargs)
+        calls.append(sign)
+        if sign != 0.0:  # the extremes "fail"; the polish (sign 0) is real
+            res.status, res.value = "failed_check", None
+        return res
+
+    monkeypatch.setattr(tr, "solve_state", failing)
+    x = 0.0
+    lo, hi = (float(v) for v in closed[kind](x))
+    end = hi if direction == "max" else lo
+    res = st.solve_point(tr, tr.problem.parameters(x, SL), direction, None)
+    assert calls == [st.SIGN[direction], 0.0]
+    assert res.status == "ok"
+    assert res.value == pytest.approx(end - st.SIGN[direction] * 0.01 * abs(end), abs=1e-3)
+    assert abs(res.value) < abs(end) - 0.005 * abs(end)  # inwards, by about 1 %
+    assert res.multipliers is not None and res.iterations > 0
+
+    def all_failing(par, sign, *args, **kwargs):
+        res = solve(par, sign, *args, **kwargs)
+        res.status, res.value = "failed_check", None
+        return res
+
+    monkeypatch.setattr(tr, "solve_state", all_failing)
+    res = st.solve_point(tr, tr.problem.parameters(x, SL), direction, None)
+    assert res.status == "failed_check" and res.value is None
+
+
+def test_a_resumed_label_set_warm_starts_from_the_stored_points(tmp_path, monkeypatch) -> None:
+    """A resumed chain's next points start from the stored neighbours' solutions (a resumed
+    two-legged DS chain would otherwise run the cold continuation again), the backward leg from
+    the stored home point."""
+    out = tmp_path / "lip.steps.parquet"
+    cfg = dict(min_swing_time=T_MIN, spacing=0.05, boundaries=("ss",))
+    st.run_steps(st.StepConfig("lip", SL, max_points=1, **cfg), out=out)
+    seen = []
+    solve = st.solve_point
+
+    def recording(tr, par, direction, warm):
+        seen.append((round(float(par[0]), 4), direction, warm))
+        return solve(tr, par, direction, warm)
+
+    monkeypatch.setattr(st, "solve_point", recording)
+    summary = st.run_steps(st.StepConfig("lip", SL, max_points=2, **cfg), out=out)
+    assert summary["statuses"] == {"ok": summary["solves"]}
+    assert len(seen) == 4  # two new points per direction, none solved again
+    stored = {(round(r["x"], 4), r["direction"]): r["value"] for r in summary["rows"]}
+    for x, direction, warm in seen:
+        assert warm is not None and warm.multipliers is None, (x, direction)
+        neighbour = min((k for k in stored if k[1] == direction and k[0] != x),
+                        key=lambda k: abs(k[0] - x))  # fmt: skip
+        assert warm.value == pytest.approx(stored[neighbour]), (x, direction)
