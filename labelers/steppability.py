@@ -268,8 +268,11 @@ def polish(tr: Transcription, par: np.ndarray, direction: str, res: PointResult)
     1 - POLISH of its size inwards (the COM velocity, its vertical part and the angular momentum
     are linear in the rates at a fixed posture, so the other initial rows still hold), the
     horizon kept, the smoothness objective alone, warm from it. Its value is the label (a bound
-    within 1 %, on the safe side); it carries the optimum's multipliers, for the neighbours'
-    warm starts (its own are of another objective)."""
+    within 1 %, on the safe side), also where IPOPT ends at the iteration limit on an iterate
+    that passes the re-check (a feasibility question: DARwIn's SUB at the home COM is primal
+    feasible to 1e-12 at most iterates after the 19th while the smoothness objective's dual
+    error wanders at 1e-4 up to the limit; docs/stepping.md); it carries the optimum's
+    multipliers, for the neighbours' warm starts (its own are of another objective)."""
     problem, v = tr.problem, res.objective_velocity
     sign = SIGN[direction]
     if v == 0.0:
@@ -281,9 +284,14 @@ def polish(tr: Transcription, par: np.ndarray, direction: str, res: PointResult)
     lo, hi = np.full(3 * nv, -np.inf), np.full(3 * nv, np.inf)
     lo[state] = hi[state] = res.w[state]
     lo[nv + state] = hi[nv + state] = c * res.w[nv + state]
-    polished = _spent(tr.solve_state(par, 0.0, (lo, hi), res.w), res)
+    polished = tr.solve_state(par, 0.0, (lo, hi), res.w)
+    if polished.status == "max_iter" and polished.violation <= 1.0:
+        # a feasibility question: an iterate that passes the independent re-check is a verified
+        # recovery, whatever IPOPT's optimality test of the smoothness objective says
+        polished.status, polished.value = "ok", polished.objective_velocity
     if polished.status != "ok":
-        return res  # the optimum's failure stands
+        return _spent(res, polished)  # the optimum's failure stands
+    polished = _spent(polished, res)
     polished.multipliers = res.multipliers
     return polished
 

@@ -160,3 +160,26 @@ def test_a_resumed_label_set_warm_starts_from_the_stored_points(tmp_path, monkey
         neighbour = min((k for k in stored if k[1] == direction and k[0] != x),
                         key=lambda k: abs(k[0] - x))  # fmt: skip
         assert warm.value == pytest.approx(stored[neighbour]), (x, direction)
+
+
+@pytest.mark.parametrize(("violation", "status"), [(0.5, "ok"), (2.0, "failed_check")])
+def test_a_polish_at_the_iteration_limit_counts_if_it_passes_the_recheck(
+    violation: float, status: str, monkeypatch
+) -> None:
+    """The polish is a feasibility question: an iterate at IPOPT's iteration limit is a label
+    when the independent re-check passes, and the optimum's failure stands when it does not."""
+    tr = _transcription("ss")
+    solve = tr.solve_state
+
+    def limited(par, sign, *args, **kwargs):
+        res = solve(par, sign, *args, **kwargs)
+        if sign != 0.0:
+            res.status, res.value = "failed_check", None
+        else:
+            res.status, res.value, res.violation = "max_iter", None, violation
+        return res
+
+    monkeypatch.setattr(tr, "solve_state", limited)
+    res = st.solve_point(tr, tr.problem.parameters(0.0, SL), "max", None)
+    assert res.status == status
+    assert (res.value is not None) == (status == "ok")
