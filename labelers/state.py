@@ -290,7 +290,7 @@ class StateLabeler:
         res = tr.solve_state(par, sign, knot0, w0, multipliers, monotone)
         if res.status in FINAL:
             return res
-        return _spent(tr.solve_state(par, sign, knot0, res.w, res.multipliers, monotone=True), res)
+        return tr.solve_state(par, sign, knot0, res.w, res.multipliers, monotone=True).after(res)
 
     def _pinned(self, tr: Transcription) -> tuple[np.ndarray, np.ndarray]:
         """Coordinate bounds with the segmented foot's theta1 and toe held flat."""
@@ -357,7 +357,7 @@ class StateLabeler:
             else:
                 res = self._solve(tr, r0, rd0, sign, free, (f, f), start.w, start.multipliers)
                 if res.status not in FINAL:
-                    res = _spent(self._solve(tr, r0, rd0, sign, free, (f, f), None), res)
+                    res = self._solve(tr, r0, rd0, sign, free, (f, f), None).after(res)
             if res.status != "failed_check":
                 return res
             s = res.objective_velocity - sign * (1.0 - POLISH) * abs(res.objective_velocity)
@@ -391,7 +391,7 @@ class StateLabeler:
         lam = warm.multipliers if warm is not None else None
         res = self._solve(tr, r0, rd0, float(direction), (1.0, 1.0), force, w0, lam)
         if res.status not in FINAL and warm is not None:
-            res = _spent(self._solve(tr, r0, rd0, float(direction), (1.0, 1.0), force, None), res)
+            res = self._solve(tr, r0, rd0, float(direction), (1.0, 1.0), force, None).after(res)
         if res.status == "failed_check":
             f = POLISH * res.objective_velocity / duration
             res = self._polish(tr, r0, rd0, res, (1.0, 1.0), (f, f))
@@ -415,7 +415,7 @@ class StateLabeler:
     def _polish(self, tr, r0, rd0, res: PointResult, scale, force) -> PointResult:
         """An optimum ``res`` that failed the re-check, polished (POLISH): a recovery with the
         scale and force fixed a little inside it, smoothness alone, warm from it."""
-        return _spent(self._solve(tr, r0, rd0, 0.0, scale, force, res.w), res)
+        return self._solve(tr, r0, rd0, 0.0, scale, force, res.w).after(res)
 
 
 def check_solve_budget(max_solve_s: float | None) -> float | None:
@@ -423,10 +423,3 @@ def check_solve_budget(max_solve_s: float | None) -> float | None:
     if max_solve_s is not None and not max_solve_s > 0:
         raise ValueError(f"max_solve_s must be > 0 s, got {max_solve_s}")
     return max_solve_s
-
-
-def _spent(res: PointResult, before: PointResult) -> PointResult:
-    """``res`` with the time and iterations of an earlier attempt added."""
-    res.solve_s += before.solve_s
-    res.iterations += before.iterations
-    return res

@@ -258,7 +258,7 @@ def solve_point(tr: Transcription, par: np.ndarray, direction: str, warm) -> Poi
         if res.status not in ("ok", "infeasible") and warm.multipliers is not None:
             # (without multipliers a retry would be the same solve again)
             retry = tr.solve_state(par, sign, free, warm.w, warm.multipliers, monotone=True)
-            res = _spent(retry, res)
+            res = retry.after(res)
     return polish(tr, par, direction, res) if res.status == "failed_check" else res
 
 
@@ -268,11 +268,9 @@ def polish(tr: Transcription, par: np.ndarray, direction: str, res: PointResult)
     1 - POLISH of its size inwards (the COM velocity, its vertical part and the angular momentum
     are linear in the rates at a fixed posture, so the other initial rows still hold), the
     horizon kept, the smoothness objective alone, warm from it. Its value is the label (a bound
-    within 1 %, on the safe side), also where IPOPT ends at the iteration limit on an iterate
-    that passes the re-check (a feasibility question: DARwIn's SUB at the home COM is primal
-    feasible to 1e-12 at most iterates after the 19th while the smoothness objective's dual
-    error wanders at 1e-4 up to the limit; docs/stepping.md); it carries the optimum's
-    multipliers, for the neighbours' warm starts (its own are of another objective)."""
+    within 1 %, on the safe side), also where IPOPT stops at its iteration limit on an iterate
+    that passes the re-check (a feasibility question; docs/stepping.md). It carries the
+    optimum's multipliers, for the neighbours' warm starts (its own are of another objective)."""
     problem, v = tr.problem, res.objective_velocity
     sign = SIGN[direction]
     if v == 0.0:
@@ -290,17 +288,10 @@ def polish(tr: Transcription, par: np.ndarray, direction: str, res: PointResult)
         # recovery, whatever IPOPT's optimality test of the smoothness objective says
         polished.status, polished.value = "ok", polished.objective_velocity
     if polished.status != "ok":
-        return _spent(res, polished)  # the optimum's failure stands
-    polished = _spent(polished, res)
+        return res.after(polished)  # the optimum's failure stands
+    polished = polished.after(res)
     polished.multipliers = res.multipliers
     return polished
-
-
-def _spent(res: PointResult, before: PointResult) -> PointResult:
-    """``res`` with the time and iterations of an earlier attempt added."""
-    res.solve_s += before.solve_s
-    res.iterations += before.iterations
-    return res
 
 
 def ladder(cfg: StepConfig) -> list[float]:

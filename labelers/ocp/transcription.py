@@ -172,6 +172,12 @@ class PointResult:
     w: np.ndarray  # decision vector (for warm starts and the trajectory file)
     multipliers: Pair | None = None  # (lam_x, lam_g) for warm starts
 
+    def after(self, before: PointResult) -> PointResult:
+        """This result with the time and iterations of an earlier attempt ``before`` added."""
+        self.solve_s += before.solve_s
+        self.iterations += before.iterations
+        return self
+
 
 class Transcription:
     """The NLP of one BoB point, built once per problem and mesh, solved for many points.
