@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -69,6 +69,9 @@ TRANSCRIPTION = {
 DS_FIRST_RUNG = 1 / 32  # DARwIn: 4.9 mm, then 9.8, 19.6, 39.1 mm and the step
 #: a failed rung of the continuation is tried again halfway from the last one this many times
 DS_HALVINGS = 2
+#: s: a two-legged CB1 chain's first point is solved cold with this shortest swing first, then
+#: with the label set's, warm from it (:func:`cb1_continuation`; DARwIn: docs/stepping.md)
+CB1_FIRST_SWING = 0.15
 
 STEP_SCHEMA = pa.schema(
     [
@@ -335,6 +338,22 @@ def ds_continuation(
     return res
 
 
+def cb1_continuation(
+    cfg: StepConfig, tr: Transcription, par: np.ndarray, direction: str
+) -> PointResult:
+    """A cold start of the two-legged CB1 problem at ``par``: with the swing's minimum
+    CB1_FIRST_SWING first (cold), then the label set's warm from it (the same rows: only the
+    horizon's lower bound differs); a failed first solve ends it with its status. The time of
+    both solves is counted."""
+    if cfg.min_swing_time <= CB1_FIRST_SWING:
+        return solve_point(tr, par, direction, None)
+    short = make_problem(replace(cfg, min_swing_time=CB1_FIRST_SWING), "cb1")
+    first = solve_point(transcription(cfg, short), par, direction, None)
+    if first.status != "ok":
+        return first
+    return solve_point(tr, par, direction, first).after(first)
+
+
 def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[dict]:
     """One (boundary, direction) job in this process; each finished point a part file."""
     kind, direction, legs = job
@@ -355,9 +374,11 @@ def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[
                 if i == 0 and j == 0:
                     origin = warm
             else:
-                cold_ds = warm is None and kind == "ds" and cfg.family == catalogue.TWO_LEG
-                if cold_ds and cfg.step_length > 0:  # a cold untied start does not converge
+                cold = warm is None and cfg.family == catalogue.TWO_LEG
+                if cold and kind == "ds" and cfg.step_length > 0:  # a cold untied start fails
                     res = ds_continuation(cfg, tr, par, direction)
+                elif cold and kind == "cb1":
+                    res = cb1_continuation(cfg, tr, par, direction)
                 else:
                     res = solve_point(tr, par, direction, warm)
                 row = _row(cfg, kind, x, y, direction, res, tr)

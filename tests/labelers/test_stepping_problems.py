@@ -157,6 +157,40 @@ def test_a_cold_two_legged_ds_point_starts_tied_and_walks_the_ladder(monkeypatch
         assert rows[0]["status"] == status and rows[0]["solve_s"] == 2.0 * len(steps)
 
 
+def test_a_cold_two_legged_cb1_point_starts_with_the_shortest_swing(monkeypatch) -> None:
+    """A chain's first CB1 point: the problem with the swing's minimum CB1_FIRST_SWING cold,
+    then the label set's warm from it; the next point warm from that (no continuation); a
+    failed first solve ends the point; a set at CB1_FIRST_SWING or below solves cold at once."""
+    from bobgym.labelers.ocp.transcription import PointResult
+
+    calls, fail = [], []
+
+    def fake(tr, par, direction, warm):
+        swing = tr.problem.min_swing_time
+        calls.append((swing, float(par[0]), None if warm is None else warm.w[0]))
+        status = "max_iter" if fail and swing == st.CB1_FIRST_SWING else "ok"
+        w = np.full(3 * tr.problem.nv, 10 * swing + float(par[0]))  # which solve it came from
+        return PointResult(status, 0.5, 0.5, 3.0, 10, 0.1, "pin", w, None)
+
+    monkeypatch.setattr(st, "solve_point", fake)
+    legs = [[0.0, 0.01]]
+    short = st.CB1_FIRST_SWING
+    cfg = st.StepConfig("darwin", 0.057, boundaries=("cb1",))
+    assert cfg.min_swing_time > short
+    rows = st.run_chain(cfg, None, {}, ("cb1", "max", legs))
+    assert calls == [(short, 0.0, None), (cfg.min_swing_time, 0.0, 10 * short),
+                     (cfg.min_swing_time, 0.01, 10 * cfg.min_swing_time)]  # fmt: skip
+    assert [r["solve_s"] for r in rows] == [6.0, 3.0] and rows[0]["status"] == "ok"
+    calls.clear()
+    fail.append(True)
+    rows = st.run_chain(cfg, None, {}, ("cb1", "max", [[0.0]]))
+    assert calls == [(short, 0.0, None)] and rows[0]["status"] == "max_iter"
+    calls.clear()
+    at_short = st.StepConfig("darwin", 0.057, boundaries=("cb1",), min_swing_time=short)
+    st.run_chain(at_short, None, {}, ("cb1", "max", [[0.0]]))
+    assert calls == [(short, 0.0, None)]
+
+
 def test_the_tied_multipliers_carry_over_to_the_rows_the_untied_problem_shares() -> None:
     """The continuation's first rung starts from the tied optimum's multipliers: a row gets the
     tied row with its key (the same constraint at the same point: the same bounds), the rows the
