@@ -291,6 +291,23 @@ def test_darwin_s_sub_is_above_its_ss_bsb_and_steps_in_the_shortest_swing() -> N
     assert t_step == pytest.approx(cfg.min_swing_time, abs=5e-3)
 
 
+def test_darwin_s_cb1_at_home_converges_from_the_short_swing_and_is_beyond_its_ss_bsb() -> None:
+    """The chain's first CB1 point by its start (:func:`cb1_continuation`; cold at the set's
+    0.2 s it ended at the iteration limit): the one-step capture boundary at the home COM lies
+    beyond the SS BSB's end (measured 0.556 against 0.514 m/s, docs/stepping.md), its swing the
+    shortest allowed."""
+    cfg = st.StepConfig("darwin", 0.057, swing=(0.0, 0.01), boundaries=("ss", "cb1"))
+    ends = {}
+    for kind in ("ss", "cb1"):
+        x = round(st.make_problem(cfg, kind).home_x(), 6)
+        rows = st.run_chain(cfg, None, {}, (kind, "max", [[x]]))
+        assert rows[0]["status"] == "ok", (kind, rows[0]["status"], rows[0]["worst_constraint"])
+        ends[kind] = rows[0]["value"]
+    assert ends["ss"] + 0.02 < ends["cb1"] < ends["ss"] + 0.2
+    t_touch = rows[0]["horizon_s"] * st.TOUCHDOWN
+    assert t_touch == pytest.approx(cfg.min_swing_time, abs=5e-3)
+
+
 def test_a_label_set_of_another_trunk_bound_is_not_resumed(tmp_path) -> None:
     """The trunk-pitch bound is one of a label set's options: rows without it are not resumed by
     a sweep with it (one line naming the option)."""
