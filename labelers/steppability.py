@@ -13,9 +13,11 @@ condition (free or locked). For each COM position ``x`` on a grid it holds (Peng
 A COM state of single support (x, v) is ``balanced`` inside the SS BSB, ``steppable`` outside it
 with v up to CB1's v_max, ``falling`` otherwise, and ``unknown`` where a boundary it depends on
 has no value at that x (a solver failure is never a label). Each (boundary, direction) is one job:
-a chain over x walking outward from the home COM, warm-started from its last converged neighbour,
-stopping after ``stop_after`` points without a value; jobs run in processes and write one part
-file per point (resumable, :mod:`bobgym.labelers.dataset`).
+a chain over x walking outward from the home COM, warm-started from its last converged neighbour
+(a two-legged chain's first DS or CB1 point by a continuation), stopping after ``stop_after``
+points without a value; an optimum that fails the re-check is polished 1 % inwards. Jobs run in
+processes and write one part file per point (resumable, warm from the stored points,
+:mod:`bobgym.labelers.dataset`).
 """
 
 from __future__ import annotations
