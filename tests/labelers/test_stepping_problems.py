@@ -297,15 +297,12 @@ def test_darwin_s_cb1_at_home_converges_from_the_short_swing_and_is_beyond_its_s
     beyond the SS BSB's end (measured 0.556 against 0.514 m/s, docs/stepping.md), its swing the
     shortest allowed."""
     cfg = st.StepConfig("darwin", 0.057, swing=(0.0, 0.01), boundaries=("ss", "cb1"))
-    ends = {}
-    for kind in ("ss", "cb1"):
-        x = round(st.make_problem(cfg, kind).home_x(), 6)
-        rows = st.run_chain(cfg, None, {}, (kind, "max", [[x]]))
-        assert rows[0]["status"] == "ok", (kind, rows[0]["status"], rows[0]["worst_constraint"])
-        ends[kind] = rows[0]["value"]
-    assert ends["ss"] + 0.02 < ends["cb1"] < ends["ss"] + 0.2
-    t_touch = rows[0]["horizon_s"] * st.TOUCHDOWN
-    assert t_touch == pytest.approx(cfg.min_swing_time, abs=5e-3)
+    x = round(st.make_problem(cfg, "ss").home_x(), 6)
+    ss, cb1 = (st.run_chain(cfg, None, {}, (kind, "max", [[x]]))[0] for kind in ("ss", "cb1"))
+    for row in (ss, cb1):
+        assert row["status"] == "ok", (row["boundary"], row["status"], row["worst_constraint"])
+    assert ss["value"] + 0.02 < cb1["value"] < ss["value"] + 0.2
+    assert cb1["horizon_s"] * st.TOUCHDOWN == pytest.approx(cfg.min_swing_time, abs=5e-3)
 
 
 def test_a_label_set_of_another_trunk_bound_is_not_resumed(tmp_path) -> None:
