@@ -60,7 +60,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="dagger: std of the noise on the expert's executed actions (default 0.03)",
     )
     p.add_argument(
-        "--push", type=Path, default=None, help="dagger: push-protocol boundary (default runs/)"
+        "--push",
+        type=Path,
+        default=None,
+        help="dagger, or ppo with a protocol entry in its YAML: push-protocol boundary (default "
+        "runs/<model>.push.parquet)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -71,7 +75,7 @@ def command_line(args: argparse.Namespace) -> list[str]:
     """The ``bobgym train`` command with every setting spelled out (recorded in run.json)."""
     words = ["bobgym", "train", "--env", args.env, "--algo", args.algo, "--seed", str(args.seed)]
     for flag in ("timesteps", "hyperparams", "out", "n_envs", "eval_freq", "save_freq",
-                 "eval_episodes", "init_from"):  # fmt: skip
+                 "eval_episodes", "init_from", "push"):  # fmt: skip
         value = getattr(args, flag)
         if value is not None:
             words += [f"--{flag.replace('_', '-')}", str(value)]
@@ -130,6 +134,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not (args.no_progress or args.json),
         command=command_line(args),
         init_from=args.init_from,
+        push=args.push,
     )
     last = record["sessions"][-1]
     human = (

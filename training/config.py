@@ -2,9 +2,11 @@
 
 Each file maps an env id to its settings. The special keys are ``n_envs``, ``n_timesteps``,
 ``policy``, ``normalize`` (``true``/``false`` or ``VecNormalize`` keyword arguments; its reward
-discount is the algorithm's ``gamma``, as in rl-zoo3), ``env_kwargs``, ``policy_kwargs`` and
-``critic_warmup`` (env steps with the actor frozen, for a fine-tune: ours, not rl-zoo3's);
-every other key is a keyword argument of the algorithm. Two rl-zoo3 conventions are kept:
+discount is the algorithm's ``gamma``, as in rl-zoo3), ``env_kwargs``, ``policy_kwargs``,
+``critic_warmup`` (env steps with the actor frozen, for a fine-tune: ours, not rl-zoo3's) and
+``protocol`` (episodes are push-protocol trials, :mod:`bobgym.training.protocol`: a mapping of
+``fractions`` and ``horizon_s``, possibly empty; ours too); every other key is a keyword
+argument of the algorithm. Two rl-zoo3 conventions are kept:
 ``"lin_<value>"`` is a schedule decaying linearly to 0, and ``policy_kwargs.activation_fn`` names
 a ``torch.nn`` activation (:data:`ACTIVATIONS`). Unlike rl-zoo3, nothing is evaluated as Python:
 ``policy_kwargs`` is a YAML mapping. :mod:`bobgym.training.zoo` writes the files that rl-zoo3
@@ -25,7 +27,7 @@ SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
 #: ``policy_kwargs.activation_fn`` names and their ``torch.nn`` classes
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
 SPECIAL = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "policy_kwargs",
-           "critic_warmup")  # fmt: skip
+           "critic_warmup", "protocol")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,7 @@ class Hyperparams:
     policy_kwargs: dict = field(default_factory=dict)
     algo_kwargs: dict = field(default_factory=dict)
     critic_warmup: int = 0  # env steps with the actor frozen (a fine-tune's critic learns first)
+    protocol: dict | None = None  # ProtocolEpisodes keyword arguments; None: the env's own resets
     raw: dict = field(default_factory=dict)  # the YAML entry as written (saved in the run dir)
 
 
@@ -111,6 +114,7 @@ def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> Hyperp
         policy_kwargs=_policy_kwargs(_mapping(entry.get("policy_kwargs"), "policy_kwargs", path)),
         algo_kwargs=algo_kwargs,
         critic_warmup=_count(entry.get("critic_warmup", 0), "critic_warmup", path),
+        protocol=_protocol(entry.get("protocol"), path) if "protocol" in entry else None,
         raw=dict(entry),
     )
 
@@ -135,6 +139,23 @@ def _mapping(value, name: str, path: Path) -> dict:
     if not isinstance(value, dict):
         raise ValueError(f"{path}: {name} must be a mapping, got {value!r}")
     return dict(value)
+
+
+def _protocol(value, path: Path) -> dict:
+    from bobgym.training.protocol import check_fractions
+
+    value = _mapping(value, "protocol", path)
+    unknown = sorted(set(value) - {"fractions", "horizon_s"})
+    if unknown:
+        raise ValueError(f"{path}: protocol takes fractions and horizon_s, not {unknown}")
+    try:
+        if "fractions" in value:
+            value["fractions"] = check_fractions(value["fractions"])
+        if "horizon_s" in value and not float(value["horizon_s"]) > 0:
+            raise ValueError(f"horizon_s must be > 0, got {value['horizon_s']!r}")
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: protocol: {exc}") from None
+    return value
 
 
 def _normalize(value, path: Path) -> dict | None:

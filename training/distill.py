@@ -41,9 +41,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from bobgym.parallel import check_workers, map_tasks
+from bobgym.training.protocol import FRACTIONS, HORIZON_S, draw_trial, pushed_points
 
-FRACTIONS = (0.0, 1.3)  # the default range of J / J* of the episodes' pushes
-HORIZON_S = 3.0  # s, the longest episode
 HOLD_S = 1.0  # s an episode goes on at upright rest: the student must also learn to stand still
 NOISE = 0.03  # std of the noise added to the expert's executed actions (normalised units)
 BETA = 0.5  # the expert acts at BETA ** k of the steps of iteration k
@@ -80,14 +79,10 @@ def episodes(
     noise: float = NOISE,
 ) -> list[Episode]:
     """The pushes of one iteration (module docstring), reproducible from ``seed``."""
-    points = [p for p in boundary.points if p.impulse]
-    if not points:
-        raise ValueError(f"the push-protocol boundary of {boundary.model} has no point with J* > 0")
+    points = pushed_points(boundary)
     out = []
     for i in range(count):
-        rng = np.random.default_rng([seed, iteration, i])
-        p = points[int(rng.integers(len(points)))]
-        f = float(rng.uniform(*fractions))
+        p, f = draw_trial(points, np.random.default_rng([seed, iteration, i]), fractions)
         out.append(Episode(iteration, i, p.x, p.lean, p.direction, p.impulse, f * p.impulse, noise))
     return out
 

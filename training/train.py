@@ -108,11 +108,19 @@ class Experiment:
         save_freq: int = 50_000,
         eval_episodes: int = 5,
         init_from: Path | None = None,
+        push: Path | None = None,
     ):
         algorithm_class(algo)
         check_env_id(env_id)
         self.init_from = None if init_from is None else check_init_from(init_from, env_id, algo)
         self.hp = load_hyperparams(algo, env_id, hyperparams)
+        self.boundary = None  # the push-protocol boundary of protocol episodes
+        if self.hp.protocol is not None:
+            from bobgym.evaluation.scoring import load_push
+
+            self.boundary = load_push(env_id, push)
+        elif push is not None:
+            raise ValueError("--push needs hyperparameters with a protocol entry, or dagger")
         for name, value in (
             ("timesteps", timesteps),
             ("n_envs", n_envs),
@@ -140,6 +148,9 @@ class Experiment:
             )
             if self.init_from is not None:
                 record["init_from"] = str(self.init_from)
+            if self.boundary is not None:
+                record["push_boundary"] = {"duration_s": self.boundary.duration,
+                                           "body": self.boundary.body}  # fmt: skip
             return record
         if not resume:
             raise ValueError(f"{self.run_dir} already holds a run; resume it or choose another out")
@@ -241,8 +252,15 @@ class Experiment:
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+        if self.boundary is None:
+            factory = partial(make_env, self.env_id, self.hp.env_kwargs)
+        else:
+            from bobgym.training.protocol import make_protocol_env
+
+            factory = partial(make_protocol_env, self.env_id, self.hp.env_kwargs, self.boundary,
+                              self.hp.protocol)  # fmt: skip
         return make_vec_env(
-            partial(make_env, self.env_id, self.hp.env_kwargs),
+            factory,
             n_envs=n_envs,
             seed=seed,
             vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
@@ -318,11 +336,13 @@ def train(
     progress: bool = True,
     command: list[str] | None = None,
     init_from: Path | None = None,
+    push: Path | None = None,
 ) -> dict:
     """Train (or resume) one run, new or (``init_from``) fine-tuning the PPO policy of another
-    run; returns its ``run.json`` record and ``run_dir``."""
+    run, its episodes push-protocol trials of the boundary ``push`` where the hyperparameters
+    have a ``protocol`` entry; returns its ``run.json`` record and ``run_dir``."""
     experiment = Experiment(env_id, algo, seed, hyperparams, out, timesteps, n_envs, eval_freq,
-                            save_freq, eval_episodes, init_from)  # fmt: skip
+                            save_freq, eval_episodes, init_from, push)  # fmt: skip
     record = experiment.open(resume)
     if record.get("timesteps", 0) < record["target_timesteps"]:  # else finished: nothing to do
         model, eval_env, checkpoint = experiment.build(resume)
