@@ -325,10 +325,10 @@ def test_pretrained_agent_loads_and_stands(env_id):
     env.close()
 
 
-def test_distilled_agent_beats_the_baseline_at_home(tmp_path):
+def test_distilled_agent_beats_the_baseline_and_ppo_at_home(tmp_path):
     """The shipped distilled agent's model card, at the home posture: it loads, and it beats the
-    baseline in coverage and in efficiency both ways (the card: 50 % and 0.61 / 0.82, against
-    30 % and 0.41 / 0.60)."""
+    baseline and the pretrained PPO agent in coverage and in efficiency both ways (the card: 60 %
+    and 0.78 / 0.82, against 30 %, 0.41 / 0.60 and 40 %, 0.28 / 0.75)."""
     from bobgym.training.agents import AgentSpec
 
     # the home points of `bobgym bob --model flat --protocol push` (J* in N s, docs/training.md)
@@ -340,9 +340,10 @@ def test_distilled_agent_beats_the_baseline_at_home(tmp_path):
     scores = {
         name: evaluate("FlatFootStand-v0", name, boundary, make_env,
                        AgentSpec(name, "FlatFootStand-v0")).scores
-        for name in ("distilled", "baseline")
+        for name in ("distilled", "baseline", "pretrained")
     }  # fmt: skip
-    mine, base = scores["distilled"], scores["baseline"]
-    assert mine["excess"] == 0.0 and mine["coverage"] > base["coverage"]
-    for key in ("median_efficiency_forward", "median_efficiency_backward"):
-        assert mine[key] > base[key], key
+    mine = scores.pop("distilled")
+    assert mine["excess"] == 0.0
+    for other, theirs in scores.items():
+        for key in ("coverage", "median_efficiency_forward", "median_efficiency_backward"):
+            assert mine[key] > theirs[key], (other, key)
