@@ -151,11 +151,21 @@ def _protocol(value, path: Path) -> dict:
     try:
         if "fractions" in value:
             value["fractions"] = check_fractions(value["fractions"])
-        if "horizon_s" in value and not float(value["horizon_s"]) > 0:
-            raise ValueError(f"horizon_s must be > 0, got {value['horizon_s']!r}")
+        if "horizon_s" in value:
+            horizon = _number(value["horizon_s"], "horizon_s")
+            if not horizon > 0:
+                raise ValueError(f"horizon_s must be > 0, got {value['horizon_s']!r}")
+            value["horizon_s"] = horizon
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{path}: protocol: {exc}") from None
     return value
+
+
+def _number(value, name: str) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
 
 
 def _normalize(value, path: Path) -> dict | None:

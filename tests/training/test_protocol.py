@@ -98,6 +98,8 @@ def test_ppo_on_protocol_trials(tmp_path, monkeypatch, capsys):
     capsys.readouterr()  # what the run printed
     for text, message in ((f"{ENV}: {{protocol: {{fractions: [0.5, 0.1]}}}}", "low <= high"),
                           (f"{ENV}: {{protocol: {{horizon: 3}}}}", "takes fractions and"),
+                          (f"{ENV}: {{protocol: {{horizon_s: soon}}}}", "must be a number"),
+                          (f"{ENV}: {{protocol: {{horizon_s: -1}}}}", "horizon_s must be > 0"),
                           (f"{ENV}: {{n_envs: 1}}", "--push needs hyperparameters")):  # fmt: skip
         yml.write_text(text)
         argv = ["train", "--env", ENV, "--algo", "ppo", "--hyperparams", str(yml), "--out",
