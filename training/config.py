@@ -142,12 +142,15 @@ def _mapping(value, name: str, path: Path) -> dict:
 
 
 def _protocol(value, path: Path) -> dict:
-    from bobgym.training.protocol import check_fractions
+    from bobgym.training.protocol import ProtocolEpisodes, check_fractions
 
     value = _mapping(value, "protocol", path)
-    unknown = sorted(set(value) - {"fractions", "horizon_s"})
+    known = [
+        k for k in inspect.signature(ProtocolEpisodes).parameters if k not in ("env", "boundary")
+    ]
+    unknown = sorted(set(value) - set(known))
     if unknown:
-        raise ValueError(f"{path}: protocol takes fractions and horizon_s, not {unknown}")
+        raise ValueError(f"{path}: protocol takes {' and '.join(known)}, not {unknown}")
     try:
         if "fractions" in value:
             value["fractions"] = check_fractions(value["fractions"])

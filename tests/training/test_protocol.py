@@ -63,6 +63,9 @@ def test_the_horizon_truncates_and_exact_resets_pass_through():
 def test_impossible_options_are_named(kwargs, message):
     with pytest.raises(ValueError, match=message):
         ProtocolEpisodes(make_env(ENV, {}), BOUNDARY, **kwargs)
+
+
+def test_a_boundary_without_a_push_is_refused():
     with pytest.raises(ValueError, match="no point with J"):
         ProtocolEpisodes(make_env(ENV, {}), PushBoundary("flat", 0.1, "trunk", "ankle", "env", ()))
 
