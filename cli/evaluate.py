@@ -17,7 +17,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--agent",
         required=True,
-        help="pretrained, distilled (the expert distilled; FlatFootStand-v0), baseline, expert "
+        help="pretrained (the best shipped agent), ppo (the shipped PPO agent), baseline, expert "
         "(the labeler's plans tracked: slow), or a run "
         "directory / model zip (a pickle: trusted files only)",
     )

@@ -1,6 +1,7 @@
-"""Agents to evaluate: the baseline controller, the expert, the shipped pretrained agents
-(``pretrained``: PPO; ``distilled``: the expert distilled and fine-tuned with PPO), or a trained
-run.
+"""Agents to evaluate: the baseline controller, the expert, the shipped agents (``pretrained``:
+the best one shipped for the env, for FlatFootStand-v0 the expert distilled and fine-tuned with
+PPO; ``ppo``: the PPO agent trained from scratch, which is ``pretrained`` where nothing better is
+shipped), or a trained run.
 
 An agent is a callable ``action = agent(obs)`` on the raw observation of one env. A trained
 agent is a stable-baselines3 model zip plus its ``VecNormalize`` statistics.
@@ -24,7 +25,8 @@ from bobgym.training.checkpoints import CHECKPOINT, checkpoint_file
 from bobgym.training.config import algorithm_class
 
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"
-SHIPPED = {"pretrained": "", "distilled": "distilled"}  # agent name: its folder in <env id>/
+# agent name: its folders in <env id>/, the first that holds a model.zip
+SHIPPED = {"pretrained": ("",), "ppo": ("ppo", "")}
 
 
 class PolicyAgent:
@@ -55,7 +57,8 @@ class AgentSpec:
 
 def pretrained_dir(env_id: str, name: str = "pretrained") -> Path:
     """Where the shipped agent ``name`` (:data:`SHIPPED`) of ``env_id`` lies (it may not exist)."""
-    return PRETRAINED_DIR / env_id / SHIPPED[name]
+    folders = [PRETRAINED_DIR / env_id / f for f in SHIPPED[name]]
+    return next((f for f in folders if (f / "model.zip").exists()), folders[0])
 
 
 def resolve(spec: str, env_id: str) -> tuple[Path, Path | None, dict | None]:
@@ -71,7 +74,7 @@ def resolve(spec: str, env_id: str) -> tuple[Path, Path | None, dict | None]:
         path = Path(spec)
         if not path.exists():
             raise ValueError(
-                f"agent {spec!r}: no such file or directory (use pretrained, distilled, "
+                f"agent {spec!r}: no such file or directory (use pretrained, ppo, "
                 "baseline, a run directory or a model zip)"
             )
     if path.is_dir():
@@ -91,7 +94,15 @@ def resolve(spec: str, env_id: str) -> tuple[Path, Path | None, dict | None]:
         record = next((d / "run.json" for d in path.parents[:2] if (d / "run.json").exists()),
                       path.with_name("run.json"))  # fmt: skip
     run = json.loads(record.read_text()) if record.exists() else None
-    return model, normalization if normalization.exists() else None, run
+    if normalization.exists():
+        return model, normalization, run
+    norm = ((run or {}).get("hyperparams") or {}).get("normalize")
+    if norm is True or (isinstance(norm, dict) and norm.get("norm_obs", True)):
+        raise ValueError(
+            f"agent {spec!r}: its run normalised the observations, but {normalization} is "
+            "missing (the policy would act on unnormalised inputs)"
+        )
+    return model, None, run
 
 
 def check_record(run: dict | None, env_id: str, where: Path) -> None:
@@ -124,7 +135,7 @@ def algo_of(model_zip: Path, run: dict | None) -> str:
 
 
 def load_policy(spec: str, env_id: str, env) -> PolicyAgent:
-    """The trained agent named by ``spec`` (``pretrained``, ``distilled`` or a path) for ``env``."""
+    """The trained agent named by ``spec`` (``pretrained``, ``ppo`` or a path) for ``env``."""
     model_zip, normalization, run = resolve(spec, env_id)
     check_record(run, env_id, model_zip)
     cls = algorithm_class(algo_of(model_zip, run))
@@ -152,7 +163,7 @@ def load_policy(spec: str, env_id: str, env) -> PolicyAgent:
 def load_agent(spec: str, env_id: str, env):
     """``baseline`` (the env's baseline policy, :func:`bobgym.catalogue.load_baseline`),
     ``expert`` (the labeler's plans tracked, :class:`bobgym.evaluation.expert.ExpertAgent`;
-    whole-body standing envs), ``pretrained``, ``distilled`` or a path."""
+    whole-body standing envs), ``pretrained``, ``ppo`` or a path."""
     if spec == "baseline":
         from bobgym.catalogue import load_baseline
 

@@ -10,15 +10,16 @@ from bobgym.training.checkpoints import checkpoint_file, checkpoints
 
 
 class PrunedCheckpoint(CheckpointCallback):
-    """CheckpointCallback that keeps only the newest two checkpoints' pickles."""
+    """CheckpointCallback that keeps only the newest two checkpoints' replay buffers (SAC's are
+    hundreds of MB); every checkpoint keeps its normalisation statistics (a few kB), without
+    which its policy cannot be evaluated."""
 
     def _on_step(self) -> bool:
         saved = self.n_calls % self.save_freq == 0
         result = super()._on_step()
         if saved:
             for _, old in checkpoints(Path(self.save_path))[:-2]:
-                for kind in ("vecnormalize", "replay_buffer"):
-                    checkpoint_file(old, kind).unlink(missing_ok=True)
+                checkpoint_file(old, "replay_buffer").unlink(missing_ok=True)
         return result
 
 

@@ -61,9 +61,10 @@ SPLITS = {
 
 
 def agents_of(env_id: str) -> list[str]:
-    """The agents that visit states: the baseline and the shipped agent where there is one."""
-    shipped = (pretrained_dir(env_id) / "model.zip").exists()
-    return ["baseline", "pretrained"] if shipped else ["baseline"]
+    """The agents that visit states: the baseline and the shipped PPO agent where there is one
+    (the one the shipped estimators were trained with)."""
+    shipped = (pretrained_dir(env_id, "ppo") / "model.zip").exists()
+    return ["baseline", "ppo"] if shipped else ["baseline"]
 
 
 def _make(env_id: str, split: Split, **extra):

@@ -309,6 +309,27 @@ def test_dataset_of_another_model_is_refused(tmp_path):
         load_region("SegmentedFootStand-v0", path)
 
 
+def test_shipped_names_resolve_to_their_folders():
+    """``ppo`` is its own folder where a better agent is ``pretrained``, else the same agent."""
+    from bobgym.training.agents import PRETRAINED_DIR, pretrained_dir
+
+    flat, seg = "FlatFootStand-v0", "SegmentedFootStand-v0"
+    assert pretrained_dir(flat) == PRETRAINED_DIR / flat
+    assert pretrained_dir(flat, "ppo") == PRETRAINED_DIR / flat / "ppo"
+    assert pretrained_dir(seg, "ppo") == pretrained_dir(seg) == PRETRAINED_DIR / seg
+    with pytest.raises(ValueError, match="no ppo agent is shipped for LIPStand-v0"):
+        load_agent("ppo", "LIPStand-v0", None)
+
+
+@pytest.mark.parametrize("env_id", ["SegmentedFootStand-v0", "FlatFootStand-v0"])
+def test_ppo_agent_loads(env_id):
+    """The shipped PPO agent loads (it is what the estimator's rollouts use)."""
+    import gymnasium as gym
+
+    env = gym.make(f"bobgym:{env_id}")
+    assert load_agent("ppo", env_id, env.unwrapped).normalization is not None
+
+
 @pytest.mark.parametrize("env_id", ["SegmentedFootStand-v0", "FlatFootStand-v0"])
 def test_pretrained_agent_loads_and_stands(env_id):
     """The shipped agent loads (model hash checked) and keeps a quiet stance for 2 s."""
@@ -325,10 +346,10 @@ def test_pretrained_agent_loads_and_stands(env_id):
     env.close()
 
 
-def test_distilled_agent_beats_the_baseline_and_ppo_at_home(tmp_path):
-    """The shipped distilled agent's model card, at the home posture: it loads, and it beats the
-    baseline and the pretrained PPO agent in coverage and in efficiency both ways (the card: 60 %
-    and 0.78 / 0.82, against 30 %, 0.41 / 0.60 and 40 %, 0.28 / 0.75)."""
+def test_pretrained_flat_agent_beats_the_baseline_and_ppo_at_home(tmp_path):
+    """The shipped flat agent's model card, at the home posture: it loads, and it beats the
+    baseline and the PPO agent in coverage and in efficiency both ways (the card: 60 % and
+    0.82 / 0.88, against 30 %, 0.41 / 0.60 and 40 %, 0.28 / 0.75)."""
     from bobgym.training.agents import AgentSpec
 
     # the home points of `bobgym bob --model flat --protocol push` (J* in N s, docs/training.md)
@@ -340,9 +361,9 @@ def test_distilled_agent_beats_the_baseline_and_ppo_at_home(tmp_path):
     scores = {
         name: evaluate("FlatFootStand-v0", name, boundary, make_env,
                        AgentSpec(name, "FlatFootStand-v0")).scores
-        for name in ("distilled", "baseline", "pretrained")
+        for name in ("pretrained", "baseline", "ppo")
     }  # fmt: skip
-    mine = scores.pop("distilled")
+    mine = scores.pop("pretrained")
     assert mine["excess"] == 0.0
     for other, theirs in scores.items():
         for key in ("coverage", "median_efficiency_forward", "median_efficiency_backward"):

@@ -8,6 +8,7 @@ import pytest
 
 from bobgym.cli import main
 from bobgym.training.agents import load_agent
+from bobgym.training.checkpoints import checkpoint_file
 from bobgym.training.config import LinearSchedule, load_hyperparams
 from bobgym.training.train import make_env, train
 
@@ -57,6 +58,13 @@ def test_train_reload_and_resume(tmp_path, algo):
         train(timesteps=192, **args)
     resumed = train(timesteps=192, resume=True, **args)
     assert resumed["timesteps"] == 192
+    # every checkpoint keeps its statistics; one without them is refused, not run unnormalised
+    oldest = run / "checkpoints/rl_model_64_steps.zip"
+    env = make_env("LIPStand-v0", {})
+    assert load_agent(str(oldest), "LIPStand-v0", env).normalization is not None
+    checkpoint_file(oldest, "vecnormalize").unlink()
+    with pytest.raises(ValueError, match="normalised the observations"):
+        load_agent(str(oldest), "LIPStand-v0", env)
     assert [s["start_timesteps"] for s in resumed["sessions"]] == [0, 128]
     assert json.loads((run / "run.json").read_text())["timesteps"] == 192
     env = make_env("LIPStand-v0", {})
