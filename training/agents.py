@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from bobgym.training.checkpoints import CHECKPOINT, checkpoint_file
-from bobgym.training.config import algorithm_class
+from bobgym.training.config import algorithm_class, normalize_kwargs
 
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"
 # agent name: its folders in <env id>/, the first that holds a model.zip
@@ -96,8 +96,8 @@ def resolve(spec: str, env_id: str) -> tuple[Path, Path | None, dict | None]:
     run = json.loads(record.read_text()) if record.exists() else None
     if normalization.exists():
         return model, normalization, run
-    norm = ((run or {}).get("hyperparams") or {}).get("normalize")
-    if norm is True or (isinstance(norm, dict) and norm.get("norm_obs", True)):
+    norm = normalize_kwargs(((run or {}).get("hyperparams") or {}).get("normalize"), record)
+    if norm is not None and norm.get("norm_obs", True):
         raise ValueError(
             f"agent {spec!r}: its run normalised the observations, but {normalization} is "
             "missing (the policy would act on unnormalised inputs)"

@@ -108,7 +108,7 @@ def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> Hyperp
         n_envs=_positive_int(entry.get("n_envs", 1), "n_envs", path),
         n_timesteps=_positive_int(entry.get("n_timesteps", 1_000_000), "n_timesteps", path),
         policy=str(entry.get("policy", "MlpPolicy")),
-        normalize=_normalize(entry.get("normalize", False), path),
+        normalize=normalize_kwargs(entry.get("normalize", False), path),
         gamma=float(algo_kwargs.get("gamma", parameters["gamma"].default)),
         env_kwargs=_mapping(entry.get("env_kwargs"), "env_kwargs", path),
         policy_kwargs=_policy_kwargs(_mapping(entry.get("policy_kwargs"), "policy_kwargs", path)),
@@ -142,7 +142,7 @@ def _mapping(value, name: str, path: Path) -> dict:
 
 
 def _protocol(value, path: Path) -> dict:
-    from bobgym.training.protocol import ProtocolEpisodes, check_fractions
+    from bobgym.training.protocol import ProtocolEpisodes, check_fractions, check_horizon
 
     value = _mapping(value, "protocol", path)
     known = [
@@ -155,23 +155,14 @@ def _protocol(value, path: Path) -> dict:
         if "fractions" in value:
             value["fractions"] = check_fractions(value["fractions"])
         if "horizon_s" in value:
-            horizon = _number(value["horizon_s"], "horizon_s")
-            if not horizon > 0:
-                raise ValueError(f"horizon_s must be > 0, got {value['horizon_s']!r}")
-            value["horizon_s"] = horizon
+            value["horizon_s"] = check_horizon(value["horizon_s"])
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{path}: protocol: {exc}") from None
     return value
 
 
-def _number(value, name: str) -> float:
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-
-
-def _normalize(value, path: Path) -> dict | None:
+def normalize_kwargs(value, path: Path) -> dict | None:
+    """A ``normalize`` setting as ``VecNormalize`` keyword arguments, None for none."""
     if value is True:
         return {}
     if value is False or value is None:

@@ -43,6 +43,17 @@ def check_fractions(fractions) -> tuple[float, float]:
     return low, high
 
 
+def check_horizon(horizon_s) -> float:
+    """``horizon_s`` as a number of seconds > 0, or a ValueError."""
+    try:
+        horizon = float(horizon_s)
+    except (TypeError, ValueError):
+        raise ValueError(f"horizon_s must be a number, got {horizon_s!r}") from None
+    if not horizon > 0:
+        raise ValueError(f"horizon_s must be > 0, got {horizon_s!r}")
+    return horizon
+
+
 class ProtocolEpisodes(gym.Wrapper):
     """Resets without options become push-protocol trials (module docstring)."""
 
@@ -54,8 +65,7 @@ class ProtocolEpisodes(gym.Wrapper):
         horizon_s: float = HORIZON_S,
     ):
         super().__init__(env)
-        if not horizon_s > 0:
-            raise ValueError(f"horizon_s must be > 0, got {horizon_s}")
+        horizon_s = check_horizon(horizon_s)
         self.points = pushed_points(boundary)
         self.fractions = check_fractions(fractions)
         self.duration, self.lean_joint = boundary.duration, boundary.lean_joint

@@ -67,7 +67,6 @@ def test_train_reload_and_resume(tmp_path, algo):
         load_agent(str(oldest), "LIPStand-v0", env)
     assert [s["start_timesteps"] for s in resumed["sessions"]] == [0, 128]
     assert json.loads((run / "run.json").read_text())["timesteps"] == 192
-    env = make_env("LIPStand-v0", {})
     agent = load_agent(str(run), "LIPStand-v0", env)
     obs, _ = env.reset(seed=0)
     assert env.action_space.contains(np.asarray(agent(obs), dtype=np.float32))
