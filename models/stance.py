@@ -7,17 +7,13 @@ least normal force and most slip allowed. Two profiles exist:
 
 * ``paper`` (Mummolo et al. 2021): the foot counts as flat for theta1 in [-0.012, 0.0628] rad (the
   heel pad's deformation) and the toe within +-0.01 rad: the profile of the paper reproduction.
-  The segmented foot's pivot switches between heel and ball over 0.02 rad.
 * ``env``: what the MuJoCo models realise. Their feet are rigid: a foot rocked back on its heel
   carries its COP at the heel, there is no heel pad to roll on. The band only absorbs the soft
   contacts' penetration, measured in ``SegmentedFootStand-v0`` (MJCF ``solref`` 0.005 s): 0.13 mm
   at rest, up to 3.6 mm under the ball in a hard push-off, i.e. up to 0.018 rad over the 0.2 m
   heel-ball length. The band is +-0.012 rad (2.4 mm of heel or ball lift), the paper's own lower
-  edge taken on both sides, so the 0.0628 rad heel-pad roll is gone. The pivot switches between
-  heel and ball over 0.05 rad: the soft contact's give (at most 1.1 mm of heel or ball sink, within
-  the 0.13-3.6 mm measured) spreads the roll's impact over several knots; at 0.02 rad a roll
-  through flat at 1.5 rad/s hid a spike between knots that failed the re-check (docs/labeler.md).
-  Everything scored or trained in an env uses it.
+  edge taken on both sides, so the 0.0628 rad heel-pad roll is gone. Everything scored or trained
+  in an env uses it.
 
 :meth:`ContactProfile.verdict` is the one stance rule: the standing envs' termination calls it
 with MuJoCo's measured contact, and the labeler's re-check with its model's forces and angles.
@@ -50,7 +46,6 @@ class ContactProfile:
     foot_flat: tuple[float, float]  # theta1 band counted as flat (modes 1, 5)
     toe_flat: float  # |theta2| counted as flat (modes 1, 2)
     smoothing: float  # width of the labeler's tanh steps between modes
-    pivot_smoothing: float  # rad, the segmented foot's heel/ball pivot switch (labeler)
     modes: tuple[int, ...] = FEASIBLE_MODES  # contact modes that keep the stance
     fz_min: float = 0.0  # least normal force, fraction of m g (0: unilateral contact)
     max_slip: float = 0.02  # most slide of a sole point in contact from its place (env)
@@ -117,8 +112,8 @@ class ContactProfile:
         return replace(self, modes=tuple(modes), max_slip=slip)
 
 
-PAPER = ContactProfile("paper", FOOT_FLAT, TOE_FLAT, smoothing=0.005, pivot_smoothing=0.02)
-ENV = ContactProfile("env", (-0.012, 0.012), TOE_FLAT, smoothing=0.0025, pivot_smoothing=0.05)
+PAPER = ContactProfile("paper", FOOT_FLAT, TOE_FLAT, smoothing=0.005)
+ENV = ContactProfile("env", (-0.012, 0.012), TOE_FLAT, smoothing=0.0025)
 #: the contact profiles by name
 PROFILES = {p.name: p for p in (PAPER, ENV)}
 

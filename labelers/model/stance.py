@@ -8,12 +8,10 @@ paper's global foot angle theta1 (nose up positive):
 * fixed foot (the flat foot, mode 1): the foot stays at its home pose;
 * rocking foot (the segmented foot): the foot rolls without slipping on the heel (theta1 > 0) or
   on the ball (theta1 < 0): the paper's arc constraints as one smooth pose law of theta1, heel at
-  ``(-hl + b L (1 - cos theta1), -b L sin theta1)`` with ``b = (1 - tanh(theta1 / delta)) / 2``,
-  ``L`` the heel-ball distance and ``delta`` the contact profile's ``pivot_smoothing`` (at most
-  0.14 delta L of heel or ball penetration, next to theta1 = 0: 0.44 mm for the paper's 0.02 rad,
-  1.1 mm for the env's 0.05). The switch is a heel-to-ball roll's impact made smooth: its vertical
-  acceleration scales as ``L theta1'^2 / delta``, so a sharper switch puts a spike between the
-  knots that the re-check catches (docs/labeler.md).
+  ``(-hl + b L (1 - cos theta1), -b L sin theta1)`` with ``b = (1 - tanh(theta1 / ROCK_DELTA)) / 2``
+  and ``L`` the heel-ball distance (at most 0.14 ROCK_DELTA L = 0.44 mm of heel or ball
+  penetration, next to theta1 = 0; the paper's flat band, -0.012..0.0628 rad, allows for the heel
+  pad's deformation).
 
 Forces come from the planar Newton-Euler equations of the MjModel's bodies (masses, COMs,
 inertias, joint anchors and axes, armature, damping), which are much smaller expressions than the
@@ -41,7 +39,8 @@ from bobgym.labelers.model.contact import smooth_step
 from bobgym.labelers.model.dynamics import RigidBodyModel
 from bobgym.models.posture import ROOT_JOINTS as ROOT
 from bobgym.models.posture import pitch, pitch_coefficients
-from bobgym.models.stance import ENV
+
+ROCK_DELTA = 0.02  # rad, smoothness of the heel/ball pivot switch (within the flat band)
 
 
 def _cross_y(a: ca.SX, bx: ca.SX, bz: ca.SX) -> ca.SX:
@@ -106,21 +105,11 @@ class StanceModel:
     The root must be MuJoCo's planar triple (slide x, slide z, hinge y) and every other joint a
     hinge about the body's +-y axis; the foot is the body ``foot`` with ``heel`` and ``ball``
     sites on its sole. Symbols: ``r``, ``rd``, ``rdd``, ``toe_share`` and ``push`` (the force on
-    ``push_body``). ``pivot_smoothing``: the rocking foot's heel/ball switch (rad, module
-    docstring).
+    ``push_body``).
     """
 
-    def __init__(
-        self,
-        model: mujoco.MjModel,
-        rocking: bool,
-        push_body: str = "trunk",
-        pivot_smoothing: float = ENV.pivot_smoothing,
-    ) -> None:
+    def __init__(self, model: mujoco.MjModel, rocking: bool, push_body: str = "trunk") -> None:
         m = model
-        if not pivot_smoothing > 0:
-            raise ValueError(f"pivot_smoothing must be positive, got {pivot_smoothing}")
-        self.pivot_smoothing = pivot_smoothing
         if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, push_body) < 0:
             raise ValueError(f"push body {push_body!r} is not a body of the model")
         self.model, self.rocking, self.push_body = m, rocking, push_body
@@ -164,7 +153,7 @@ class StanceModel:
         mujoco.mj_kinematics(m, data)
         heel0 = data.site("heel").xpos.copy()
         self.rock_length = float(data.site("ball").xpos[0] - heel0[0])
-        b = smooth_step(-theta1 / self.pivot_smoothing) if self.rocking else 0
+        b = smooth_step(-theta1 / ROCK_DELTA) if self.rocking else 0
         heel = ca.substitute(rb.site("heel"), rb.q, q)
         q[self.root_dofs[0]] = heel0[0] + b * self.rock_length * (1 - ca.cos(theta1)) - heel[0]
         q[self.root_dofs[1]] = heel0[2] - b * self.rock_length * ca.sin(theta1) - heel[2]

@@ -112,9 +112,7 @@ class WholeBodyProblem(BobProblem):
         # inside its limits, the normal force above fz_min m g and the friction force
         # friction_margin m g inside the cone
         self.cop_margin, self.fz_min, self.friction_margin = cop_margin, fz_min, friction_margin
-        self.stance = StanceModel(
-            model, self.segmented, impulse_body, pivot_smoothing=self.profile.pivot_smoothing
-        )
+        self.stance = StanceModel(model, rocking=self.segmented, push_body=impulse_body)
         self.nv = self.stance.nr
         self.foot = FootParams.from_model(model)
         self.mg = self.stance.rb.total_mass * float(-model.opt.gravity[2])

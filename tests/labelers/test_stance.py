@@ -7,9 +7,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from bobgym.labelers.model.stance import StanceModel
+from bobgym.labelers.model.stance import ROCK_DELTA, StanceModel
 from bobgym.models import load_model
-from bobgym.models.stance import PROFILES
 
 
 def _random_states(st: StanceModel, rng: np.random.Generator, n: int):
@@ -60,11 +59,9 @@ def test_newton_euler_equals_mujoco_inverse_dynamics(name: str, push_body: str) 
         np.testing.assert_allclose(com, data.subtree_com[1], atol=1e-10)
 
 
-@pytest.mark.parametrize("profile", PROFILES.values(), ids=PROFILES)
-def test_rocking_foot_rolls_on_heel_or_ball_without_slipping(profile) -> None:
+def test_rocking_foot_rolls_on_heel_or_ball_without_slipping() -> None:
     model = load_model("segmented")
-    delta = profile.pivot_smoothing
-    st = StanceModel(model, rocking=True, pivot_smoothing=delta)
+    st = StanceModel(model, rocking=True)
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     heel0, ball0 = data.site("heel").xpos.copy(), data.site("ball").xpos.copy()
@@ -76,23 +73,13 @@ def test_rocking_foot_rolls_on_heel_or_ball_without_slipping(profile) -> None:
         foot_pitch = np.arctan2(data.body("foot").xmat[2], data.body("foot").xmat[0])
         assert foot_pitch == pytest.approx(-r[0], abs=1e-12)
         assert np.allclose(st.reduce(data.qpos), r, atol=1e-12)
-        if r[0] > 10 * delta:  # rocking back on the heel
+        if r[0] > 10 * ROCK_DELTA:  # rocking back on the heel
             np.testing.assert_allclose(data.site("heel").xpos, heel0, atol=1e-9)
             pivots["heel"] += 1
-        elif r[0] < -10 * delta:  # heel lifted, rolling on the ball
+        elif r[0] < -10 * ROCK_DELTA:  # heel lifted, rolling on the ball
             np.testing.assert_allclose(data.site("ball").xpos, ball0, atol=1e-9)
             pivots["ball"] += 1
-        # the smooth switch sinks heel or ball by at most 0.14 delta L, next to theta1 = 0
-        sink = 0.14 * delta * st.rock_length
+        # the smooth switch sinks heel or ball by at most 0.14 ROCK_DELTA L, next to theta1 = 0
+        sink = 0.14 * ROCK_DELTA * st.rock_length
         assert min(data.site("heel").xpos[2], data.site("ball").xpos[2]) > -1.01 * sink
     assert min(pivots.values()) >= 5, pivots
-
-
-@pytest.mark.parametrize("profile", PROFILES.values(), ids=PROFILES)
-def test_the_labeler_takes_the_pivot_switch_of_its_contact_profile(profile) -> None:
-    """The paper's reproduction keeps its 0.02 rad switch, the env's ground truth its 0.05 rad."""
-    from bobgym.labelers.ocp.wholebody import WholeBodyProblem
-
-    prob = WholeBodyProblem(load_model("segmented"), profile=profile.name)
-    assert prob.stance.pivot_smoothing == profile.pivot_smoothing
-    assert {p.pivot_smoothing for p in PROFILES.values()} == {0.02, 0.05}
