@@ -44,13 +44,13 @@ def check_fractions(fractions) -> tuple[float, float]:
 
 
 def check_horizon(horizon_s) -> float:
-    """``horizon_s`` as a number of seconds > 0, or a ValueError."""
+    """``horizon_s`` as a finite number of seconds > 0, or a ValueError."""
     try:
         horizon = float(horizon_s)
     except (TypeError, ValueError):
         raise ValueError(f"horizon_s must be a number, got {horizon_s!r}") from None
-    if not horizon > 0:
-        raise ValueError(f"horizon_s must be > 0, got {horizon_s!r}")
+    if not 0 < horizon < float("inf"):
+        raise ValueError(f"horizon_s must be > 0 and finite, got {horizon_s!r}")
     return horizon
 
 

@@ -67,6 +67,7 @@ def test_rocking_foot_rolls_on_heel_or_ball_without_slipping() -> None:
     heel0, ball0 = data.site("heel").xpos.copy(), data.site("ball").xpos.copy()
     rng = np.random.default_rng(1)
     pivots = {"heel": 0, "ball": 0}
+    sink = 0.14 * ROCK_DELTA * st.rock_length  # the switch's most heel or ball sink, at theta1 ~ 0
     for r, _, _ in _random_states(st, rng, 50):
         data.qpos[:] = st.full(r, np.zeros(st.nr))[0]
         mujoco.mj_kinematics(model, data)
@@ -79,7 +80,5 @@ def test_rocking_foot_rolls_on_heel_or_ball_without_slipping() -> None:
         elif r[0] < -10 * ROCK_DELTA:  # heel lifted, rolling on the ball
             np.testing.assert_allclose(data.site("ball").xpos, ball0, atol=1e-9)
             pivots["ball"] += 1
-        # the smooth switch sinks heel or ball by at most 0.14 ROCK_DELTA L, next to theta1 = 0
-        sink = 0.14 * ROCK_DELTA * st.rock_length
         assert min(data.site("heel").xpos[2], data.site("ball").xpos[2]) > -1.01 * sink
     assert min(pivots.values()) >= 5, pivots

@@ -58,7 +58,8 @@ def test_the_horizon_truncates_and_exact_resets_pass_through():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [({"fractions": (1.0, 0.5)}, "low <= high"), ({"fractions": 2.0}, "two numbers"),
-     ({"horizon_s": 0.0}, "horizon_s must be > 0")],
+     ({"horizon_s": 0.0}, "horizon_s must be > 0"),
+     ({"horizon_s": float("inf")}, "horizon_s must be > 0 and finite")],
 )  # fmt: skip
 def test_impossible_options_are_named(kwargs, message):
     with pytest.raises(ValueError, match=message):
