@@ -51,25 +51,25 @@ def run(args: argparse.Namespace) -> int:
     import json
 
     from bobgym.cli import print_result
-    from bobgym.evaluation.scoring import env_factory, evaluate, find_region, load_push, trial_rows
+    from bobgym.evaluation import scoring as S
     from bobgym.labelers.push_boundary import thinned
     from bobgym.training.agents import AgentSpec
 
-    boundary = thinned(load_push(args.env, args.push), args.every)
-    region = find_region(args.env, args.bob)
-    make_env = env_factory(args.env, boundary)
-    agent = AgentSpec(args.agent, args.env)
+    boundary = thinned(S.load_push(args.env, args.push), args.every)
+    region = S.find_region(args.env, args.bob)
+    make_env = S.env_factory(args.env, boundary)
+    agent = AgentSpec(args.agent, args.env, S.push_path(args.env, args.push))
     env = make_env()
     agent(env)  # load once here: a bad agent fails before any worker starts
     env.close()
-    result = evaluate(args.env, args.agent, boundary, make_env, agent, workers=args.workers,
-                      region=region)  # fmt: skip
+    result = S.evaluate(args.env, args.agent, boundary, make_env, agent, workers=args.workers,
+                        region=region)  # fmt: skip
     if args.plot is not None:
         from bobgym.evaluation.plot import plot_evaluation
 
         plot_evaluation(result, args.plot, region)
     if args.trials is not None:
-        rows = trial_rows(result.outcomes, region)
+        rows = S.trial_rows(result.outcomes, region)
         args.trials.write_text("".join(json.dumps(r) + "\n" for r in rows))
     print_result(result.scores, args.json, summary(result, boundary, args.workers))
     return 0

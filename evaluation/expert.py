@@ -24,6 +24,7 @@ step on MuJoCo itself, so the held torque is judged by the env's own physics.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -32,19 +33,85 @@ from bobgym import catalogue
 from bobgym.evaluation.push_replay import margin_planners, plan_recovery, stance_reference
 from bobgym.evaluation.replay import reference
 from bobgym.evaluation.tracking import StanceTracker
-from bobgym.labelers.state import DEFAULT_PROFILE, Pulse
+from bobgym.labelers.state import DEFAULT_PROFILE, Pulse, StateLabeler
 
-PLAN_MAX_S = 10.0  # IPOPT CPU seconds of one solve: a plan that needs more is no plan
+# IPOPT CPU seconds of one solve, per model: a plan that needs more is no plan (flat plans take
+# 2-10 s; segmented ones 6-14 s warm and 22-30 s cold, docs/training.md)
+PLAN_MAX_S = {"flat": 10.0, "segmented": 40.0}
 DRIFT = 0.15  # max |r - r*| + 0.1 s max |rd - rd*| (stance coordinates) that asks for a re-plan
 REPLAN_AFTER_S = 0.2  # s of env time between re-plans on drift
 MAX_PLANS = 6  # per episode: a state that keeps drifting is tracked along its last plan
 FD_EPS = 1e-3  # torque step of the finite-difference linearisation, per N m of strength
+IMPULSE_SCALE = 1000.0  # N s: an impulse 10 N s apart weighs as 0.01 rad (the posture first)
+
+
+class WarmStarts:
+    """Decision vectors of earlier solves to start a plan from: fixed ones (the push boundary's
+    J* optima) and the episode's own plans (:meth:`forget` drops those). :meth:`nearest` picks,
+    among those of the same pulse duration and force direction, the one whose start is nearest:
+    DRIFT's metric on the stance state plus the impulse difference over :data:`IMPULSE_SCALE`."""
+
+    def __init__(self) -> None:
+        self._fixed: list[tuple] = []
+        self._own: list[tuple] = []
+
+    def add(self, pulse_s: float, force: float, r0, rd0, w, fixed: bool = False) -> None:
+        entry = (round(pulse_s, 6), np.sign(force), force * pulse_s, np.array(r0, dtype=float),
+                 np.array(rd0, dtype=float), np.asarray(w, dtype=float))  # fmt: skip
+        (self._fixed if fixed else self._own).append(entry)
+
+    def __len__(self) -> int:
+        return len(self._fixed) + len(self._own)
+
+    def forget(self) -> None:
+        """Drop the plans added without ``fixed``."""
+        self._own.clear()
+
+    def nearest(self, pulse_s: float, force: float, r0, rd0, size: int) -> np.ndarray | None:
+        """The nearest entry's decision vector (of ``size`` values), or None if none fits."""
+        key, sign, impulse = round(pulse_s, 6), np.sign(force), force * pulse_s
+        best, best_d = None, np.inf
+        for k, s, j, r, rd, w in (*self._fixed, *self._own):
+            if k != key or s != sign or len(w) != size:
+                continue
+            d = (
+                np.max(np.abs(r - r0))
+                + 0.1 * np.max(np.abs(rd - rd0))
+                + abs(j - impulse) / IMPULSE_SCALE
+            )
+            if d < best_d:
+                best, best_d = w, d
+        return best
+
+    @classmethod
+    def from_boundary(cls, path: Path, planner: StateLabeler) -> WarmStarts:
+        """The J* optima of the push-protocol boundary at ``path`` (its ``.traj.parquet``), each
+        at the stance state of its lean at rest."""
+        from bobgym.labelers.push_boundary import load_push_boundary, load_push_trajectories
+        from bobgym.models.posture import stand
+
+        boundary = load_push_boundary(path, planner.name)
+        if boundary.body != planner.body:
+            raise ValueError(f"{path}: pulses on {boundary.body!r}, the env's on {planner.body!r}")
+        trajectories = load_push_trajectories(path, planner.name)
+        out, data = cls(), mujoco.MjData(planner.mjmodel)
+        zero = np.zeros(planner.mjmodel.nv)
+        for p in boundary.points:
+            w = trajectories.get((round(p.x, 4), p.direction))
+            if p.impulse is None or w is None:
+                continue
+            stand(planner.mjmodel, data, {boundary.lean_joint: p.lean})
+            r0, rd0 = planner.stance_state(data.qpos.copy(), zero)
+            force = p.direction * p.impulse / boundary.duration
+            out.add(boundary.duration, force, r0, rd0, w, fixed=True)
+        return out
 
 
 class ExpertAgent:
-    """The expert of one whole-body standing env (module docstring)."""
+    """The expert of one whole-body standing env (module docstring); ``warm_starts``: the
+    push-protocol boundary (a dataset path) whose J* optima start its plans."""
 
-    def __init__(self, env) -> None:
+    def __init__(self, env, warm_starts: Path | str | None = None) -> None:
         sim = env.unwrapped
         self.sim, self.name = sim, sim.MODEL
         if catalogue.model(self.name).family != catalogue.WHOLE_BODY:
@@ -52,7 +119,9 @@ class ExpertAgent:
         self.body = sim.model.body(sim._push_body).name
         self.planners = margin_planners(self.name, DEFAULT_PROFILE, self.body,
                                         torque_model=sim._torque_model,
-                                        max_solve_s=PLAN_MAX_S)  # fmt: skip
+                                        max_solve_s=PLAN_MAX_S[self.name])  # fmt: skip
+        self.warm = (WarmStarts.from_boundary(Path(warm_starts), self.planners[-1])
+                     if warm_starts is not None else WarmStarts())  # fmt: skip
         self.tracker = StanceTracker(self.planners[-1].base, sim.model)
         env_id = env.spec.id if env.spec is not None else catalogue.benchmark_env(self.name)
         self.fallback = catalogue.load_baseline(env_id, env)
@@ -65,8 +134,10 @@ class ExpertAgent:
         self._ref = None  # (plan start time, reference times, reference samples)
         self._pulses: set = set()  # the pulses planned for
         self.plans, self.plan_s = 0, 0.0  # the episode's plans and their wall time
+        self.warm_plans = 0  # of those, the ones started from a warm start that planned
         self.margins = None  # of the plan tracked
         self._planned_at = -np.inf
+        self.warm.forget()
 
     # ----------------------------------------------------------------- planning
     def _plan(self) -> None:
@@ -80,13 +151,24 @@ class ExpertAgent:
             pulse = Pulse(sim.push_force(t0), live[0].end - t0, self.body)
         tic = time.perf_counter()
         self.plans += 1
+        plain = self.planners[-1]
         try:
-            planner, res = plan_recovery(self.planners, d.qpos, d.qvel, pulse)
+            r0, rd0 = plain.stance_state(d.qpos, d.qvel)
         except ValueError:  # the state is outside the stance the labeler plans in
-            planner = None
+            self.plan_s += time.perf_counter() - tic
+            return  # keep the plan tracked (or the fallback)
+        pulse_s, force = (pulse.duration, pulse.force) if pulse else (0.0, 0.0)
+        size = len(plain.transcription("scale", pulse_s).lbw)
+        w0 = self.warm.nearest(pulse_s, force, r0, rd0, size)
+        planner, res = plan_recovery(self.planners, d.qpos, d.qvel, pulse, w0)
+        if planner is not None and w0 is not None:
+            self.warm_plans += 1
+        elif w0 is not None and res.status != "infeasible":
+            planner, res = plan_recovery(self.planners, d.qpos, d.qvel, pulse)  # cold
         self.plan_s += time.perf_counter() - tic
         if planner is None:
             return  # keep the plan tracked (or the fallback)
+        self.warm.add(pulse_s, force, r0, rd0, res.w)
         self._ref = (t0, *stance_reference(planner, pulse.duration if pulse else 0.0, res.w))
         self.margins = planner.margins
 

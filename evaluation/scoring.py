@@ -444,13 +444,20 @@ def env_factory(env_id: str, boundary: PushBoundary) -> Callable:
     return partial(make_env, env_id, kwargs)
 
 
+def push_path(env_id: str, path: Path | None = None) -> Path:
+    """``path``, or where the commands keep the push-protocol boundary of ``env_id``'s model."""
+    from bobgym.labelers.push_boundary import default_push_dataset
+
+    return Path(path) if path is not None else default_push_dataset(benchmark(env_id)[0])
+
+
 def load_push(env_id: str, path: Path | None = None) -> PushBoundary:
     """The push-protocol boundary of ``env_id``'s model from ``path`` (default
     ``runs/<model>.push.parquet``)."""
-    from bobgym.labelers.push_boundary import default_push_dataset, load_push_boundary
+    from bobgym.labelers.push_boundary import load_push_boundary
 
     model = benchmark(env_id)[0]
-    path = Path(path) if path is not None else default_push_dataset(model)
+    path = push_path(env_id, path)
     if not path.exists():
         raise ValueError(
             f"no push-protocol boundary at {path}: compute it with `bobgym bob --model {model} "

@@ -46,13 +46,15 @@ class PolicyAgent:
 @dataclass(frozen=True)
 class AgentSpec:
     """A picklable recipe for an agent (``baseline``, ``pretrained`` or a path) of ``env_id``;
-    calling it with the env builds the agent (in each evaluation worker)."""
+    calling it with the env builds the agent (in each evaluation worker). ``push``: the
+    push-protocol boundary the expert's plans start from (:func:`load_agent`)."""
 
     spec: str
     env_id: str
+    push: Path | None = None
 
     def __call__(self, env):
-        return load_agent(self.spec, self.env_id, env)
+        return load_agent(self.spec, self.env_id, env, self.push)
 
 
 def pretrained_dir(env_id: str, name: str = "pretrained") -> Path:
@@ -160,10 +162,11 @@ def load_policy(spec: str, env_id: str, env) -> PolicyAgent:
     return PolicyAgent(model, stats)
 
 
-def load_agent(spec: str, env_id: str, env):
+def load_agent(spec: str, env_id: str, env, push: Path | None = None):
     """``baseline`` (the env's baseline policy, :func:`bobgym.catalogue.load_baseline`),
     ``expert`` (the labeler's plans tracked, :class:`bobgym.evaluation.expert.ExpertAgent`;
-    whole-body standing envs), ``pretrained``, ``ppo`` or a path."""
+    whole-body standing envs; its plans warm-started from the J* optima of the push-protocol
+    boundary ``push`` where given), ``pretrained``, ``ppo`` or a path."""
     if spec == "baseline":
         from bobgym.catalogue import load_baseline
 
@@ -171,5 +174,5 @@ def load_agent(spec: str, env_id: str, env):
     if spec == "expert":
         from bobgym.evaluation.expert import ExpertAgent
 
-        return ExpertAgent(env)
+        return ExpertAgent(env, warm_starts=push)
     return load_policy(spec, env_id, env)

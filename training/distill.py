@@ -91,12 +91,14 @@ def episodes(
 class Collector:
     """One env, its expert and (once there is one) the current student, in a worker process."""
 
-    def __init__(self, env_id: str, env_kwargs: dict, lean_joint: str, duration: float) -> None:
+    def __init__(
+        self, env_id: str, env_kwargs: dict, lean_joint: str, duration: float, push: Path
+    ) -> None:
         from bobgym.evaluation.expert import ExpertAgent
         from bobgym.training.train import make_env
 
         self.env_id, self.env = env_id, make_env(env_id, env_kwargs)
-        self.expert = ExpertAgent(self.env)
+        self.expert = ExpertAgent(self.env, warm_starts=push)
         self.lean_joint, self.duration = lean_joint, duration
         self._student: tuple[str, object] | None = None
 
@@ -269,7 +271,7 @@ def distill(
     import shutil
 
     from bobgym import __version__
-    from bobgym.evaluation.scoring import env_factory, load_push
+    from bobgym.evaluation.scoring import env_factory, load_push, push_path
     from bobgym.models import model_hash
     from bobgym.training.train import model_of_env
 
@@ -298,7 +300,8 @@ def distill(
     record["settings"] = settings
     tic = time.perf_counter()
     env_kwargs = dict(env_factory(env_id, boundary).args[1])
-    setup_args = (env_id, env_kwargs, boundary.lean_joint, boundary.duration)
+    setup_args = (env_id, env_kwargs, boundary.lean_joint, boundary.duration,
+                  push_path(env_id, push))  # fmt: skip
     done = {it["iteration"]: it for it in record["iterations"]}
     for k in range(iterations):
         student = str(out / f"iter{k - 1}") if k > 0 else None

@@ -12,11 +12,10 @@ from bobgym.labelers.push_boundary import (
 
 
 @pytest.fixture(scope="module")
-def boundary(tmp_path_factory):
+def boundary(flat_home_push):
     """The flat foot's home point, both directions."""
-    out = tmp_path_factory.mktemp("push") / "flat.push.parquet"
-    run_push(PushConfig("flat", max_points=1, stop_after=1), out=out)
-    return load_push_boundary(out, "flat"), load_push_trajectories(out, "flat")
+    path = flat_home_push
+    return load_push_boundary(path, "flat"), load_push_trajectories(path, "flat")
 
 
 def test_beyond_the_boundary_impulse_there_is_no_plan(boundary):

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 import bobgym  # noqa: F401
-from bobgym.labelers.push_boundary import PushConfig, run_push
 from bobgym.training import distill as D
 from bobgym.training.agents import load_agent
 
@@ -16,13 +15,11 @@ ENV = "FlatFootStand-v0"
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
+def run(tmp_path_factory, flat_home_push):
     """Two noise-free expert episodes (cloning), then one DAgger episode with the expert's
     actions noisy, at small pushes."""
-    root = tmp_path_factory.mktemp("distill")
-    push = root / "flat.push.parquet"
-    run_push(PushConfig("flat", max_points=1, stop_after=1), out=push)
-    out = root / "run"
+    push = flat_home_push
+    out = tmp_path_factory.mktemp("distill") / "run"
     kwargs = dict(episodes_per_iteration=2, push=push, progress=False, fractions=(0.2, 0.4))
     D.distill(ENV, out, iterations=1, noise=0.0, **kwargs)
     record = D.distill(ENV, out, iterations=2, episodes_per_iteration=1, push=push,
@@ -64,22 +61,21 @@ def test_noise_is_on_the_expert_steps_only(run):
     np.testing.assert_allclose([student(o) for o in obs], executed[~by_expert], atol=1e-5)
 
 
-def test_a_resumed_run_adds_nothing_it_has(run):
+def test_a_resumed_run_adds_nothing_it_has(run, flat_home_push):
     out, record = run
     files = sorted(p.stat().st_mtime_ns for p in (out / "data").glob("iter*/ep*.parquet"))
     again = D.distill(ENV, out, iterations=2, episodes_per_iteration=1,
-                      push=out.parent / "flat.push.parquet", progress=False,
+                      push=flat_home_push, progress=False,
                       fractions=(0.2, 0.4))  # fmt: skip
     assert sorted(p.stat().st_mtime_ns for p in (out / "data").glob("iter*/ep*.parquet")) == files
     assert again["iterations"] == record["iterations"]
     assert json.loads((out / "run.json").read_text())["algo"] == "ppo"
 
 
-def test_episodes_are_reproducible_and_within_the_fractions(run):
-    out, _ = run
+def test_episodes_are_reproducible_and_within_the_fractions(flat_home_push):
     from bobgym.labelers.push_boundary import load_push_boundary
 
-    b = load_push_boundary(out.parent / "flat.push.parquet", "flat")
+    b = load_push_boundary(flat_home_push, "flat")
     first, second = D.episodes(b, 1, 5, 3, (0.2, 1.3)), D.episodes(b, 1, 5, 3, (0.2, 1.3))
     assert first == second != D.episodes(b, 1, 5, 4, (0.2, 1.3))
     assert all(0.2 <= e.impulse / e.j_star <= 1.3 for e in first)
