@@ -8,7 +8,9 @@ drifts off its plan by more than :data:`DRIFT` (at most every :data:`REPLAN_AFTE
 current state (:meth:`~bobgym.labelers.state.StateLabeler.recover`: the env contact profile and
 torque model, the pulse's remaining force), first without margins, then with the most robust of
 the replay's margins that still plans (:func:`~bobgym.evaluation.push_replay.plan_recovery`);
-between plans it tracks with :class:`~bobgym.evaluation.tracking.StanceTracker`. Without a
+between plans it tracks with :class:`~bobgym.evaluation.tracking.StanceTracker`. Each plan
+starts IPOPT from the nearest earlier solve of its kind (:class:`WarmStarts`: the push
+boundary's J* optima and the episode's own plans), cold where that fails. Without a
 plan (none yet, or the labeler found no recovery) it acts as the env's baseline controller, so
 that it fails as gracefully as the baseline does.
 
