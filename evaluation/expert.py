@@ -110,10 +110,10 @@ class WarmStarts:
 
 
 class ExpertAgent:
-    """The expert of one whole-body standing env (module docstring); ``warm_starts``: the
+    """The expert of one whole-body standing env (module docstring); ``push``: the
     push-protocol boundary (a dataset path) whose J* optima start its plans."""
 
-    def __init__(self, env, warm_starts: Path | str | None = None) -> None:
+    def __init__(self, env, push: Path | str | None = None) -> None:
         sim = env.unwrapped
         self.sim, self.name = sim, sim.MODEL
         if catalogue.model(self.name).family != catalogue.WHOLE_BODY:
@@ -122,8 +122,8 @@ class ExpertAgent:
         self.planners = margin_planners(self.name, DEFAULT_PROFILE, self.body,
                                         torque_model=sim._torque_model,
                                         max_solve_s=PLAN_MAX_S[self.name])  # fmt: skip
-        self.warm = (WarmStarts.from_boundary(Path(warm_starts), self.planners[-1])
-                     if warm_starts is not None else WarmStarts())  # fmt: skip
+        self.warm = (WarmStarts.from_boundary(Path(push), self.planners[-1])
+                     if push is not None else WarmStarts())  # fmt: skip
         self.tracker = StanceTracker(self.planners[-1].base, sim.model)
         env_id = env.spec.id if env.spec is not None else catalogue.benchmark_env(self.name)
         self.fallback = catalogue.load_baseline(env_id, env)
@@ -171,7 +171,7 @@ class ExpertAgent:
         if planner is None:
             return  # keep the plan tracked (or the fallback)
         self.warm.add(pulse_s, force, r0, rd0, res.w)
-        self._ref = (t0, *stance_reference(planner, pulse.duration if pulse else 0.0, res.w))
+        self._ref = (t0, *stance_reference(planner, pulse_s, res.w))
         self.margins = planner.margins
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -174,5 +174,5 @@ def load_agent(spec: str, env_id: str, env, push: Path | None = None):
     if spec == "expert":
         from bobgym.evaluation.expert import ExpertAgent
 
-        return ExpertAgent(env, warm_starts=push)
+        return ExpertAgent(env, push=push)
     return load_policy(spec, env_id, env)

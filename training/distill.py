@@ -98,7 +98,7 @@ class Collector:
         from bobgym.training.train import make_env
 
         self.env_id, self.env = env_id, make_env(env_id, env_kwargs)
-        self.expert = ExpertAgent(self.env, warm_starts=push)
+        self.expert = ExpertAgent(self.env, push=push)
         self.lean_joint, self.duration = lean_joint, duration
         self._student: tuple[str, object] | None = None
 
