@@ -19,7 +19,7 @@ act every step (2 ms), and holding its torque tips the foot at the pulse's end. 
 therefore looks ahead in a copy of the physics: it runs the tracker every physics step of the
 coming control step (the motion the tracker would make), then takes the one constant torque
 whose own control step ends nearest that motion's end state (least squares on a
-finite-difference linearisation, in the mass metric, within the joints' strength): a shooting
+finite-difference linearisation, in the mass metric, within the tracker's torque limits): a shooting
 step on MuJoCo itself, so the held torque is judged by the env's own physics.
 """
 
@@ -221,7 +221,7 @@ class ExpertAgent:
             self._step(s, taus[-1])
         target = np.concatenate([s.qpos, s.qvel])
         u0 = np.mean(taus, axis=0)
-        lo, hi = sim.strength.limits(d.qpos, d.qvel)
+        lo, hi = self.tracker.torque_limits(d)
         x0 = self._rollout(d, u0, steps)
         jac = np.empty((len(target), m.nu))
         for i in range(m.nu):

@@ -10,12 +10,13 @@ projects MuJoCo's state onto them, asks for the acceleration
 and takes the nearest ``rdd`` (in the stance-space mass metric) whose rigid-contact ground
 reaction keeps the COP ``COP_MARGIN`` inside its limits, the normal force above ``FZ_MIN`` m g and
 the friction within ``FRICTION_USE`` of the cone, with every joint torque within its strength at
-the current angle and speed (the problem's torque model, :mod:`bobgym.models.strength`).
-The reaction, COP and torques are the BoB problem's own Newton-Euler expressions (affine in
-``rdd``: exact constraints, linearised only through the segmented foot's COP-on-toe blend), so
-the controller asks MuJoCo for nothing that the labeler's model would not allow. COP limits are
-soft (a slack at a high price) so that a state already past them still gets the closest torques.
-The joint torques of that ``rdd`` are the controls.
+the current angle and speed (the problem's torque model, :mod:`bobgym.models.strength`; the
+segmented foot's toe presses the ground only while on it and lifts no more than its own weight,
+:meth:`StanceTracker.torque_limits`). The reaction, COP and torques are the BoB problem's own
+Newton-Euler expressions (affine in ``rdd``: exact constraints, linearised only through the
+segmented foot's COP-on-toe blend), so the controller asks MuJoCo for nothing that the labeler's
+model would not allow. COP limits are soft (a slack at a high price) so that a state already past
+them still gets the closest torques. The joint torques of that ``rdd`` are the controls.
 """
 
 from __future__ import annotations
@@ -78,6 +79,15 @@ class StanceTracker:
         self._rocking = problem.segmented  # theta1 is r[0]
         self._joint_qpos = [int(model.jnt_qposadr[model.dof_jntid[d]]) for d in st.joint_dofs]
         self._foot_pitch = int(model.joint(ROOT[2]).dofadr[0])
+        #: the segmented foot's toe actuator, its geoms, and the most torque that moves the toe
+        #: off the ground: the one that holds the toe link up against its own weight
+        self._toe, self._toe_hold = None, 0.0
+        if problem.segmented:
+            toe, body = model.joint("toe"), model.body("toe")
+            self._toe = self.actuated.index(int(toe.dofadr[0]))
+            arm = np.linalg.norm((body.ipos - toe.pos)[[0, 2]])
+            self._toe_hold = float(body.mass[0] * -model.opt.gravity[2] * arm)
+            self._toe_geoms = {g for g in range(model.ngeom) if model.geom_bodyid[g] == body.id}
         self._ankle = [model.joint(int(model.dof_jntid[d])).name for d in st.joint_dofs].index(
             "ankle"
         )
@@ -120,6 +130,29 @@ class StanceTracker:
         qpos, qvel, _ = self.problem.stance.full(r, rd)
         return qpos, qvel
 
+    def torque_limits(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """The joint torques' range at the current angles and speeds (the problem's torque
+        model), except the segmented foot's toe: it may press the ground (the COP on the toe),
+        but only while it touches the ground, and it lifts no more than its own weight. Inside
+        the rigid model's COP-on-toe blend a share of the reaction acts on the toe behind its
+        joint, where balancing it asks for a lifting torque; MuJoCo's unloaded toe link flicks
+        up under it and the next steps amplify the flick. Off the ground, a pressing torque
+        bends the toe past its joint limit, under the foot (``docs/training.md``)."""
+        lo, hi = self.problem.strength.limits(data.qpos, data.qvel)
+        if self._toe is not None:
+            hi = hi.copy()
+            hi[self._toe] = min(hi[self._toe], self._toe_hold)
+            if not self._toe_touches(data):
+                lo = lo.copy()
+                lo[self._toe] = max(lo[self._toe], -self._toe_hold)
+        return lo, hi
+
+    def _toe_touches(self, data: mujoco.MjData) -> bool:
+        return any(
+            data.contact[i].geom1 in self._toe_geoms or data.contact[i].geom2 in self._toe_geoms
+            for i in range(data.ncon)
+        )
+
     def control(
         self,
         data: mujoco.MjData,
@@ -135,7 +168,7 @@ class StanceTracker:
         lin, jac, limits, dq_dr = (np.array(v) for v in self._fn(r, rd, rdd_ref, push))
         lin = lin.ravel() - jac @ rdd_ref  # the affine pieces at rdd = 0
         lo, hi = limits.ravel()
-        tau_lo, tau_hi = self.problem.strength.limits(data.qpos, data.qvel)
+        tau_lo, tau_hi = self.torque_limits(data)
         mujoco.mj_fullM(self.model, data, self._mass)
         metric = dq_dr.T @ self._mass @ dq_dr  # stance-space mass matrix
         n = self.n

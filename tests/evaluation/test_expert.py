@@ -96,3 +96,16 @@ def test_expert_plans_from_the_boundary_optimum(flat_home_push):
     push = {"magnitude": 0.6 * HOME_J_STAR / 0.1, "direction": 1, "duration": 0.1, "onset": 0.0}
     assert _episode(env, expert, push, 150) is None
     assert expert.plans == expert.warm_plans == 1
+
+
+@pytest.mark.slow
+def test_segmented_expert_keeps_its_toe_on_the_ground():
+    """At 0.75 J* backward (14.15 N s; J* 18.9 N s, docs/ground_truth.md) the segmented expert's
+    cold plan keeps the stance for 2 s: its tracker's toe presses the ground only while on it and
+    lifts no more than its own weight. With the toe torque free, the same plan lost the stance at
+    0.11 s with the toe bent under the foot (mode 8, docs/training.md). A few minutes."""
+    env = gym.make("SegmentedFootStand-v0", random_pushes=False, reset_noise_scale=0.0)
+    expert = ExpertAgent(env)
+    push = {"magnitude": 141.5, "direction": -1, "duration": 0.1, "onset": 0.0}
+    assert _episode(env, expert, push, 200) is None
+    assert expert.plans >= 1 and expert.margins is not None

@@ -7,6 +7,7 @@ import pytest
 from bobgym.evaluation.tracking import COP_MARGIN, StanceTracker
 from bobgym.labelers.bob import make_problem
 from bobgym.labelers.model.contact import cop_limit_surfaces
+from bobgym.labelers.model.stance import ROOT
 from bobgym.models import load_model
 
 
@@ -62,3 +63,30 @@ def test_a_far_reference_gets_the_nearest_acceleration_with_the_cop_inside(setup
         lo, hi = (float(v) for v in cop_limit_surfaces(0.0, float(o["t2"]), problem.foot))
     assert lo + COP_MARGIN - 1e-6 <= px <= hi - COP_MARGIN + 1e-6
     assert fz > 0 and tracker.rdd[problem.index("ankle")] > 0  # it still turns the right way
+
+
+def test_the_toe_presses_only_on_the_ground_and_lifts_no_more_than_its_weight(setup):
+    problem, model, tracker = setup
+    r, rd, rdd, data = sample(problem, model, tracker, seed=2)
+    root_z = int(model.joint(ROOT[1]).qposadr[0])
+    data.qpos[root_z] -= 1e-4  # the sole 0.1 mm into the ground: every sole point touches
+    mujoco.mj_forward(model, data)
+    lo, hi = tracker.torque_limits(data)
+    want_lo, want_hi = problem.strength.limits(data.qpos, data.qvel)
+    np.testing.assert_array_equal(lo, want_lo)
+    if not problem.segmented:
+        np.testing.assert_array_equal(hi, want_hi)
+        return
+    toe = [model.actuator(a).name for a in range(model.nu)].index("toe")
+    body = model.body("toe")
+    weight = body.mass[0] * 9.81 * np.hypot(body.ipos[0], body.ipos[2])  # 7.3e-3 N m
+    assert want_hi[toe] > 1.0 and hi[toe] == pytest.approx(weight, rel=1e-6)
+    np.testing.assert_array_equal(np.delete(hi, toe), np.delete(want_hi, toe))
+    lift = r.copy()
+    lift[problem.index("toe")] += 0.3  # a reference 0.3 rad above the toe asks to lift it
+    ctrl = tracker.control(data, (lift, rd, rdd))
+    assert ctrl[toe] * tracker.gear[toe] <= weight + 1e-12
+    data.qpos[root_z] += 0.01  # 1 cm above the ground: the toe may not press any more
+    mujoco.mj_forward(model, data)
+    lo, _ = tracker.torque_limits(data)
+    assert want_lo[toe] < -1.0 and lo[toe] == pytest.approx(-weight, rel=1e-6)
