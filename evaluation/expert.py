@@ -19,8 +19,8 @@ act every step (2 ms), and holding its torque tips the foot at the pulse's end. 
 therefore looks ahead in a copy of the physics: it runs the tracker every physics step of the
 coming control step (the motion the tracker would make), then takes the one constant torque
 whose own control step ends nearest that motion's end state (least squares on a
-finite-difference linearisation, in the mass metric, within the tracker's torque limits): a shooting
-step on MuJoCo itself, so the held torque is judged by the env's own physics.
+finite-difference linearisation, in the mass metric, within the tracker's torque limits): a
+shooting step on MuJoCo itself, so the held torque is judged by the env's own physics.
 """
 
 from __future__ import annotations

@@ -87,7 +87,7 @@ class StanceTracker:
             self._toe = self.actuated.index(int(toe.dofadr[0]))
             arm = np.linalg.norm((body.ipos - toe.pos)[[0, 2]])
             self._toe_hold = float(body.mass[0] * -model.opt.gravity[2] * arm)
-            self._toe_geoms = {g for g in range(model.ngeom) if model.geom_bodyid[g] == body.id}
+            self._toe_geoms = np.arange(body.geomadr[0], body.geomadr[0] + body.geomnum[0])
         self._ankle = [model.joint(int(model.dof_jntid[d])).name for d in st.joint_dofs].index(
             "ankle"
         )
@@ -148,10 +148,7 @@ class StanceTracker:
         return lo, hi
 
     def _toe_touches(self, data: mujoco.MjData) -> bool:
-        return any(
-            data.contact[i].geom1 in self._toe_geoms or data.contact[i].geom2 in self._toe_geoms
-            for i in range(data.ncon)
-        )
+        return bool(np.isin(data.contact.geom, self._toe_geoms).any())
 
     def control(
         self,
