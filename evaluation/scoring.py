@@ -10,10 +10,11 @@ The protocol (docs/training.md has the full text and the reasons for each number
    ``body`` from t = 0 with the impulses ``J = f J*`` for each of the protocol's ``fractions``.
    A point the labeler did not solve (no J*) has no trials (``n_points_unsolved``); at J* = 0 every
    fraction is 0, so there are no trials either, only the search of step 4.
-3. **Run.** The agent acts from t = 0 until the model settles (COM speed below ``rest.speed`` for
-   ``rest.duration``, :class:`bobgym.envs.rest.RestRule`), the env terminates (a fall or a stance
-   change, the env's own rules) or ``horizon`` s after the pulse. **Recovered** = settled, never
-   terminated, COM height at least ``rest.height`` times its initial height (upright rest).
+3. **Run.** The agent acts from t = 0 until upright rest (COM speed below ``rest.speed`` for
+   ``rest.duration`` with the COM at least ``rest.height`` times its initial height,
+   :class:`bobgym.envs.rest.RestRule`), the env terminates (a fall or a stance change, the env's
+   own rules) or ``horizon`` s after the pulse. A pause in a crouch does not end the trial: the
+   labeler's recoveries may pass through one. **Recovered** = in upright rest, never terminated.
 4. **Search.** The agent's largest survivable impulse J_agent at each point: the trials' impulses
    scanned upward to the first failure, then bisection to ``impulse_tol`` (at J* = 0 the fractions
    of the direction's largest J*). It is at most the grid's top (``capped``: a lower bound).
@@ -229,7 +230,8 @@ class Runner:
             if k >= pulse:
                 if termination is not None:
                     break
-                if rest.update(info["com"], info["com_vel"]):
+                rest.update(info["com"], info["com_vel"])
+                if rest.at_rest:
                     break
         recovered = termination is None and rest.at_rest
         return Outcome(trial, *post, recovered, termination, k * self.dt)

@@ -148,6 +148,37 @@ def test_capped_search_and_no_bob():
     assert result.runs == 32 + 8  # the searches reuse the trials; J* = 0 scans its own grid
 
 
+class CrouchEnv(PointEnv):
+    """The point mass, but after the pulse it pauses still in a crouch (COM at 0.9 of its
+    height) for 0.6 s, twice the rest rule's 0.3 s; then it stands up if ``rises``."""
+
+    rises = True
+
+    def _info(self, termination):
+        info = super()._info(termination)
+        pulse = round(self.push["duration"] / self.dt) if self.push else 0
+        crouched = pulse < self.k <= pulse + 60 or (self.k > pulse and not self.rises)
+        info["com"] = np.array([self.x, 0.9 if crouched else 1.0])
+        return info
+
+
+class StaysCrouched(CrouchEnv):
+    rises = False
+
+
+@pytest.mark.parametrize(
+    ("env", "recovered", "seconds"), [(CrouchEnv, True, 0.1 + 0.61), (StaysCrouched, False, 5.1)]
+)
+def test_a_pause_in_a_crouch_does_not_end_the_trial(env, recovered, seconds):
+    """Only upright rest, a termination or the horizon ends a trial: one that settles in a
+    crouch and then stands up is recovered; one that never stands up runs to the horizon."""
+    result = evaluate("Point", "strong", BOUNDARY, env, scripted(2.0), FINE)
+    assert len(result.outcomes) == 32
+    for o in result.outcomes:
+        assert (o.recovered, o.termination) == (recovered, None)
+        assert o.seconds == pytest.approx(seconds)
+
+
 def test_protocol_duration_must_be_the_boundary_s():
     assert run_point(Protocol(duration=0.1)).scores["n_trials"] == 32
     with pytest.raises(ValueError, match="duration 0.2 s is not the boundary's 0.1 s"):
