@@ -30,7 +30,6 @@ from bobgym.labelers.bob import bob_model, transcription_options
 from bobgym.labelers.ocp.from_state import UPRIGHT_MARGIN, StateProblem, check_trunk_pitch
 from bobgym.labelers.ocp.lip_problem import LipProblem
 from bobgym.labelers.ocp.transcription import (
-    JOINT_RANGE_MARGIN,
     POLISH,
     PointResult,
     Transcription,
@@ -266,40 +265,29 @@ class StateLabeler:
         multipliers=None,
         monotone: bool = False,
     ) -> PointResult:
-        """One solve from ``(r0, rd0)`` with the constants within ``scale`` and ``force``. A
-        cold start of the segmented foot first solves with the foot and toe held flat (as the
-        BoB's cold start), then frees them; a failure other than infeasibility is retried once,
-        warm from where it stopped with the monotone barrier."""
+        """One solve from ``(r0, rd0)`` with the constants within ``scale`` and ``force``,
+        cold from :meth:`StateProblem.state_guess` unless ``w0``; a failure other than
+        infeasibility is retried once, warm from where it stopped with the monotone barrier.
+
+        Unlike the BoB's, a cold start has no first stage with the segmented foot held flat:
+        the given state fixes knot 0, and from a flat foot at rest that stage (held within the
+        toe's range margin) was no faster than one stage (docs/ground_truth.md)."""
         prob: StateProblem = tr.problem
         nb, nv = prob.nb, prob.nv
         com = tr.com(np.append(r0, [1.0, 0.0]), np.append(rd0, [0.0, 0.0]))
         lo, hi = np.full(3 * nv, -np.inf), np.full(3 * nv, np.inf)
         lo[:nb] = hi[:nb] = r0
         (lo[nb], hi[nb]), (lo[nb + 1], hi[nb + 1]) = scale, force
-        cold = w0 is None
-        if cold:
+        if w0 is None:
             s0 = float(np.clip(1.0, *scale))
             f0 = float(np.clip(0.0, *force)) if np.isfinite(force).any() else 0.0
             w0 = prob.state_guess(r0, s0 * rd0, tr.t, s0, f0)
         par = np.append(rd0, com[1])
         knot0 = (lo, hi)
-        if cold and getattr(self.base, "segmented", False):
-            first = tr.solve_state(par, sign, knot0, w0, q_bounds=self._pinned(tr))
-            if first.status == "ok":
-                w0, multipliers, monotone = first.w, first.multipliers, True
         res = tr.solve_state(par, sign, knot0, w0, multipliers, monotone)
         if res.status in FINAL:
             return res
         return tr.solve_state(par, sign, knot0, res.w, res.multipliers, monotone=True).after(res)
-
-    def _pinned(self, tr: Transcription) -> tuple[np.ndarray, np.ndarray]:
-        """Coordinate bounds with the segmented foot's theta1 and toe held flat."""
-        lo, hi = tr.problem.q_bounds()
-        lo, hi = lo + JOINT_RANGE_MARGIN, hi - JOINT_RANGE_MARGIN  # the NLP's own margin
-        for name, value in (("theta1", 0.0), ("toe", 0.0)):  # flat: the toe at its range's end
-            k = self.base.index(name)
-            lo[k] = hi[k] = value
-        return lo, hi
 
     def recover(
         self,

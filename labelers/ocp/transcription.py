@@ -641,18 +641,15 @@ class Transcription:
         w0: np.ndarray,
         multipliers: Pair | None = None,
         monotone: bool = False,
-        q_bounds: Pair | None = None,
     ) -> PointResult:
         """Extremise the problem's value in the direction ``sign`` (+1, -1; 0: feasibility with
         the regularisation as objective) with knot 0's ``(q, qd, qdd)`` within ``knot0`` bounds
         and the problem's parameters ``par`` (a recovery from a given state,
-        :mod:`bobgym.labelers.ocp.from_state`); warm starts as in :meth:`solve`; ``q_bounds``
-        replaces the coordinates' bounds at the other knots (a restricted first stage)."""
+        :mod:`bobgym.labelers.ocp.from_state`); warm starts as in :meth:`solve`."""
         full = np.append(np.asarray(par, dtype=float), sign)
         if full.shape != (self.n_par + 1,):
             raise ValueError(f"need {self.n_par} problem parameters, got {len(par)}")
-        lbw, ubw = self._bounds(*q_bounds) if q_bounds is not None else (self.lbw, self.ubw)
-        lbw, ubw = lbw.copy(), ubw.copy()
+        lbw, ubw = self.lbw.copy(), self.ubw.copy()
         nz = 3 * self.problem.nv
         # the given state replaces the NLP's own bounds on knot 0 (its joint-range margin too)
         lo0, hi0 = (np.asarray(b, dtype=float) for b in knot0)
