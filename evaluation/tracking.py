@@ -81,7 +81,7 @@ class StanceTracker:
         self._foot_pitch = int(model.joint(ROOT[2]).dofadr[0])
         #: the segmented foot's toe actuator, its geoms, and the most torque that moves the toe
         #: off the ground: the one that holds the toe link up against its own weight
-        self._toe, self._toe_hold = None, 0.0
+        self._toe, self._toe_hold, self._toe_geoms = None, 0.0, np.empty(0, dtype=int)
         if problem.segmented:
             toe, body = model.joint("toe"), model.body("toe")
             self._toe = self.actuated.index(int(toe.dofadr[0]))
