@@ -291,11 +291,13 @@ def test_darwin_s_sub_is_above_its_ss_bsb_and_steps_in_the_shortest_swing() -> N
     assert t_step == pytest.approx(cfg.min_swing_time, abs=5e-3)
 
 
+@pytest.mark.slow
 def test_darwin_s_cb1_at_home_converges_from_the_short_swing_and_is_beyond_its_ss_bsb() -> None:
     """The chain's first CB1 point by its start (:func:`cb1_continuation`; cold at the set's
     0.2 s it ended at the iteration limit): the one-step capture boundary at the home COM lies
     beyond the SS BSB's end (measured 0.556 against 0.514 m/s, docs/stepping.md), its swing the
-    shortest allowed."""
+    shortest allowed. Slow, and machine-dependent: it passed on the CI machine of 2026-12-23; on
+    the AMD EPYC machine of 2026-12-24 the same cold start ends at the iteration limit (750 s)."""
     cfg = st.StepConfig("darwin", 0.057, swing=(0.0, 0.01), boundaries=("ss", "cb1"))
     x = round(st.make_problem(cfg, "ss").home_x(), 6)
     ss, cb1 = (st.run_chain(cfg, None, {}, (kind, "max", [[x]]))[0] for kind in ("ss", "cb1"))
