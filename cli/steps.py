@@ -60,6 +60,7 @@ def run(args: argparse.Namespace) -> int:
         boundaries=tuple(b for b in args.boundaries.split(",") if b), **extra,
     )  # fmt: skip
     check_workers(args.workers)
+    st.check_step_length(cfg)
     with tqdm(desc=f"steps {cfg.model}", unit="solve", disable=args.json) as bar:
         result = st.run_steps(cfg, out=args.out, workers=args.workers, progress=bar.update)
     regions = st.regions(result.pop("rows"))

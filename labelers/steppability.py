@@ -25,7 +25,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from functools import partial
+from functools import cache, partial
 from pathlib import Path
 
 import numpy as np
@@ -425,6 +425,7 @@ def run_steps(
     """Run (or resume) a label set's sweep in ``workers`` processes: the summary object of
     :func:`summarize`, and its ``rows``."""
     check_workers(workers)
+    check_step_length(cfg)
     t0 = time.perf_counter()
     h = model_hash(cfg.model)
     done: dict = {}
@@ -441,6 +442,26 @@ def run_steps(
     if out is not None:
         ds.merge_parts(Path(out), cfg.model, h, STEP_SCHEMA)
     return {**summarize(cfg, rows, time.perf_counter() - t0), "rows": rows}
+
+
+@cache
+def largest_step(model: str, stance: str = "r", arms: str = "free") -> float:
+    """m: a two-legged model's longest step, feet flat (:meth:`StepProblem.largest_step`)."""
+    return make_problem(StepConfig(model, 0.0, stance=stance, arms=arms), "ss").largest_step()
+
+
+def check_step_length(cfg: StepConfig) -> None:
+    """Refuse a two-legged label set with a ``ds`` or ``cb1`` boundary at a step length the model
+    cannot stand in with both feet flat (:meth:`StepProblem.largest_step`): one line naming it."""
+    if cfg.family != catalogue.TWO_LEG or not {"ds", "cb1"} & set(cfg.boundaries):
+        return
+    reach = largest_step(cfg.model, cfg.stance, cfg.arms)
+    if cfg.step_length > reach:
+        raise ValueError(
+            f"step length {cfg.step_length} m is beyond {cfg.model}'s longest step with both "
+            f"feet flat ({reach:.4f} m, its joint ranges): no ds or cb1 boundary exists there; "
+            f"take a shorter step or --boundaries ss,sub"
+        )
 
 
 def check_set(rows: list[dict], cfg: StepConfig, where: Path) -> None:

@@ -356,6 +356,28 @@ class StepProblem(BobProblem):
                                        split=np.zeros(3), push=0.0)["com"]).ravel()  # fmt: skip
         return out, float(np.hypot(com[0] - x, 0.0 if y is None else com[2] - y))
 
+    def largest_step(self) -> float:
+        """m: the longest step the model can stand in with both feet flat on the ground (the
+        other ankle that far ahead of the stance ankle, level with it), within the joint ranges
+        alone: the ``ds`` and ``cb1`` problems have no solution at a longer ``step_length``.
+        IPOPT on the problem's own kinematics from the home posture (the human's is the closed
+        form 2 L sin 20 deg: both knees straight, the rear ankle at its 20 deg of dorsiflexion,
+        L the hip-ankle length; docs/stepping.md)."""
+        nj = self.n_joints
+        r, z = ca.SX.sym("r", nj), ca.SX.zeros(nj)
+        o = self.quantities(r=r, rd=z, rdd=z, split=ca.DM.zeros(3), push=0.0)
+        rel = o["ankle_w"][[0, 2]] - ca.DM(self.ankle0)
+        lbx, ubx = (b[:nj].copy() for b in self.q_bounds())
+        for name in self.lock:
+            lbx[self.index(name)] = ubx[self.index(name)] = 0.0
+        nlp = {"x": r, "f": -rel[0], "g": ca.vertcat(rel[1], o["pin"][2])}
+        solver = ca.nlpsol("largest_step", "ipopt", nlp, QUIET)
+        x0 = np.clip(np.zeros(nj), lbx + 1e-3, ubx - 1e-3)
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
+        if not solver.stats()["success"]:
+            raise RuntimeError(f"the largest step's NLP failed: {solver.stats()['return_status']}")
+        return -float(sol["f"])
+
     def guess(
         self, x: float, y: float, times: np.ndarray, par: np.ndarray | None = None
     ) -> np.ndarray:

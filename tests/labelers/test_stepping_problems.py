@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -102,6 +103,32 @@ def test_bad_problem_options_are_refused() -> None:
             StepProblem(model, "ss", trunk_pitch=bound)
     with pytest.raises(ValueError, match="needs a whole-body model"):
         st.StepConfig("lip", 0.3, trunk_pitch=1.0)
+
+
+def test_the_human_s_longest_flat_foot_step_is_the_closed_form_and_short_of_the_paper_s() -> None:
+    """Both feet flat, the joint ranges alone: the human's longest step is 2 L sin 20 deg (both
+    knees straight, the rear ankle at its 20 deg of dorsiflexion, L the hip-ankle length at
+    home), 0.622 m: short of the paper's 0.74 m walking step, measured with the rear heel up.
+    DARwIn's ankles (+-90 deg) reach far beyond its 0.057 m step."""
+    model = load_model("human_step")
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    leg = np.linalg.norm(data.joint("hip_r").xanchor - data.site("ankle_r").xpos)
+    dorsiflexion = -model.jnt_range[model.joint("ankle_r").id][0]
+    reach = StepProblem(model, "cb1").largest_step()
+    assert reach == pytest.approx(2 * leg * np.sin(dorsiflexion), abs=1e-6)
+    assert 0.6 < reach < 0.74
+    assert StepProblem(load_model("darwin"), "ds").largest_step() > 5 * 0.057
+
+
+def test_a_ds_or_cb1_label_set_beyond_the_longest_step_is_refused() -> None:
+    """The human at the paper's 0.74 m: its ds and cb1 boundaries cannot exist (one line naming
+    the longest step); its ss and sub ones can, and a step within reach passes."""
+    for boundaries in (("ds",), ("cb1",), ("ss", "cb1")):
+        with pytest.raises(ValueError, match=r"both feet flat \(0.6216 m"):
+            st.run_steps(st.StepConfig("human_step", 0.74, boundaries=boundaries))
+    st.check_step_length(st.StepConfig("human_step", 0.74, boundaries=("ss", "sub")))
+    st.check_step_length(st.StepConfig("human_step", 0.6))
 
 
 def test_the_ds_continuation_s_ladder_doubles_to_the_step_length() -> None:
