@@ -325,6 +325,19 @@ class StepProblem(BobProblem):
                             split=np.zeros(3), push=0.0)  # fmt: skip
         return float(o["com"][2]) - REST_DROP
 
+    def _static(self, margin: float) -> tuple[ca.SX, dict, ca.SX, tuple[np.ndarray, np.ndarray]]:
+        """A symbolic static posture: the joint angles ``r``, its quantities, the other ankle's
+        ``(x, z)`` from the stance ankle's home, and the joints' bounds ``margin`` inside their
+        ranges (locked joints at 0), for the posture NLPs."""
+        nj = self.n_joints
+        r, z = ca.SX.sym("r", nj), ca.SX.zeros(nj)
+        o = self.quantities(r=r, rd=z, rdd=z, split=ca.DM.zeros(3), push=0.0)
+        lbx, ubx = self.q_bounds()
+        lbx, ubx = lbx[:nj] + margin, ubx[:nj] - margin
+        for name in self.lock:
+            lbx[self.index(name)] = ubx[self.index(name)] = 0.0
+        return r, o, o["ankle_w"][[0, 2]] - ca.DM(self.ankle0), (lbx, ubx)
+
     def posture(
         self, x: float, y: float | None, swing: tuple[float, float], step_length: float,
         on_ground: bool | None = None,
@@ -332,21 +345,14 @@ class StepProblem(BobProblem):
         """A static posture (joint angles) with its COM nearest ``(x, y)`` (``y`` None: x only),
         the other foot at ``swing`` from the stance ankle, or flat on the ground at
         ``step_length`` (``on_ground``; default: ``ds``), locked joints at 0: ``(r, miss m)``."""
-        nj, st = self.n_joints, self.feet
+        nj = self.n_joints
         on_ground = self.kind == "ds" if on_ground is None else on_ground
-        r = ca.SX.sym("r", nj)
-        z = ca.SX.zeros(nj)
-        o = self.quantities(r=r, rd=z, rdd=z, split=ca.DM.zeros(3), push=0.0)
-        rel = o["ankle_w"][[0, 2]] - ca.DM(self.ankle0)
+        r, o, rel, (lbx, ubx) = self._static(margin=1e-3)
         target = (step_length, 0.0) if on_ground else swing
         g = [rel - ca.DM(target)]
         if on_ground:
             g.append(o["pin"][2])
         miss = (o["com"][0] - x) ** 2 + ((o["com"][2] - y) ** 2 if y is not None else 0)
-        lbx, ubx = self.q_bounds()
-        lbx, ubx = lbx[:nj] + 1e-3, ubx[:nj] - 1e-3
-        for name in self.lock:
-            lbx[st.index(name)] = ubx[st.index(name)] = 0.0
         nominal = np.clip(np.zeros(nj), lbx, ubx)
         f = 1e4 * miss + 1e-2 * ca.sumsqr(r - nominal) + 1e-1 * o["trunk"] ** 2
         solver = ca.nlpsol("step_posture", "ipopt", {"x": r, "f": f, "g": ca.vertcat(*g)}, QUIET)
@@ -363,16 +369,10 @@ class StepProblem(BobProblem):
         IPOPT on the problem's own kinematics from the home posture (the human's is the closed
         form 2 L sin 20 deg: both knees straight, the rear ankle at its 20 deg of dorsiflexion,
         L the hip-ankle length; docs/stepping.md)."""
-        nj = self.n_joints
-        r, z = ca.SX.sym("r", nj), ca.SX.zeros(nj)
-        o = self.quantities(r=r, rd=z, rdd=z, split=ca.DM.zeros(3), push=0.0)
-        rel = o["ankle_w"][[0, 2]] - ca.DM(self.ankle0)
-        lbx, ubx = (b[:nj].copy() for b in self.q_bounds())
-        for name in self.lock:
-            lbx[self.index(name)] = ubx[self.index(name)] = 0.0
+        r, o, rel, (lbx, ubx) = self._static(margin=0.0)
         nlp = {"x": r, "f": -rel[0], "g": ca.vertcat(rel[1], o["pin"][2])}
         solver = ca.nlpsol("largest_step", "ipopt", nlp, QUIET)
-        x0 = np.clip(np.zeros(nj), lbx + 1e-3, ubx - 1e-3)
+        x0 = np.clip(np.zeros(self.n_joints), lbx + 1e-3, ubx - 1e-3)
         sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
         if not solver.stats()["success"]:
             raise RuntimeError(f"the largest step's NLP failed: {solver.stats()['return_status']}")
