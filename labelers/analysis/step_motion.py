@@ -46,7 +46,7 @@ def stored_optimum(path: Path, model: str, boundary: str, direction: str, x: flo
     tau, q, qd, _ = spline(knots, np.asarray(w), problem.nv, 8)
     horizon = float(q[0, problem.i_T])
     n = problem.n_joints
-    return row, problem, (tau * horizon, q[:, :n], qd[:, :n] / horizon)
+    return row, problem, (problem.seconds(tau, q), q[:, :n], qd[:, :n] / horizon)
 
 
 def render_motion(

@@ -100,6 +100,10 @@ class LipStepProblem(BobProblem):
     def constant_coordinates(self) -> list[int]:
         return [1, 2]
 
+    def seconds(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``t`` is tau, the fraction of the horizon: times ``T`` the horizon coordinate."""
+        return t * q[0, 1]
+
     def q_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         if self.kind in ("ss", "ds"):
             t_lo, t_hi = 0.5 * self.fixed_horizon, 2 * self.fixed_horizon

@@ -42,6 +42,9 @@ JOINT_RANGE_MARGIN = 5e-4  # rad, the NLP keeps the knots this far inside the jo
 # label (a bound within 1 %, on the safe side)
 POLISH = 0.99
 PULSE_RAMP = 2e-3  # s, the pulse's ramp down at its end: one physics step of the envs
+# a knots-only row's band at the interior points, in its re-check tolerances (without one the
+# human's touched-down foot slid 8.75 mm between two knots; docs/stepping.md)
+KNOTS_ONLY_BAND = 0.5
 # s: a given initial state may hold a joint at its range's end (the knee straight); over the
 # first RANGE_RELAX_S the knots and the spline keep to the range itself, not its margin
 RANGE_RELAX_S = 0.02
@@ -57,9 +60,11 @@ class Constraints:
     a limit that the spline could cross between knots); the re-check tests ``lb <= e <= ub`` to
     within ``tol``. A ``relax`` widens both bounds by ``relax * shape`` where the schedule's shape
     (:func:`pulse_shape`) is on: a constraint that holds only after the pulse (a touch-down) is an
-    equality there and inactive before it. A ``knots_only`` row holds at the knots only (an
-    equality that fixes a direction of the spline: at the interior points it would over-determine
-    the spline), and is re-checked between them to its tolerance.
+    equality there and inactive before it. A ``knots_only`` row holds as given at the knots only
+    (an equality that fixes a direction of the spline: at the interior points it would
+    over-determine the spline), within ``KNOTS_ONLY_BAND`` of its tolerance at the interior
+    points (so that the spline cannot drift between the knots), and is re-checked between them to
+    its tolerance.
     """
 
     expr: list[ca.SX] = field(default_factory=list)
@@ -125,6 +130,11 @@ class BobProblem(ABC):
     def constant_coordinates(self) -> list[int]:
         """Coordinates held constant over the horizon (their rates are bounded to 0): none."""
         return []
+
+    def seconds(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """The times ``t`` of a solution's spline ``q`` (rows: times) in seconds: as they are (a
+        fixed horizon; a problem with its horizon as a coordinate scales them by it)."""
+        return t
 
     @abstractmethod
     def com_state(self, q: ca.SX, qd: ca.SX) -> ca.SX:
@@ -308,7 +318,9 @@ class Transcription:
             qi, vi, ai = zi[:nv, :], zi[nv : 2 * nv, :], zi[2 * nv :, :]
             g.append(ca.vec(self._path.map(n)(qi, vi, ai, ca.DM(self.shape_interior[j - 1]).T)))
             lo, hi = self._scheduled(self._path_nlp_bounds, self.shape_interior[j - 1])
-            lo[self.path_knots_only], hi[self.path_knots_only] = -np.inf, np.inf
+            band = KNOTS_ONLY_BAND * self.path_tol[self.path_knots_only, None]
+            lo[self.path_knots_only] -= band
+            hi[self.path_knots_only] += band
             lbg.append(lo.T.ravel())
             ubg.append(hi.T.ravel())
             offset = sum(int(np.size(b)) for b in lbg)
@@ -554,6 +566,7 @@ class Transcription:
         t, q, qd, qdd = self.spline(w, self.substeps)
         vals = self._path_values(t, q, qd, qdd)
         lo, hi = self._scheduled((self.path_lb, self.path_ub), pulse_shape(t, self.pulse))
+        sec = self.problem.seconds(t, q)
         slack = np.minimum(vals - lo, hi - vals)
         near = slack <= within * self.path_tol[:, None]
         rows: dict[str, np.ndarray] = {}
@@ -566,7 +579,7 @@ class Transcription:
             near_range = gap <= JOINT_RANGE_MARGIN + within * JOINT_RANGE_TOL  # the NLP's margin
             for name, hit in zip(names, near_range.T):
                 rows[f"range {name}"] = hit
-        return {k: (float(t[v][0]), float(t[v][-1])) for k, v in rows.items() if v.any()}
+        return {k: (float(sec[v][0]), float(sec[v][-1])) for k, v in rows.items() if v.any()}
 
     def com(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """The problem's ``[x_C, y_C, xd_C, yd_C]`` of one numeric state."""

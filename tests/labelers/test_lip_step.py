@@ -13,6 +13,7 @@ from bobgym.labelers.analysis import capture
 from bobgym.labelers.analysis.lip import lip_params_from_model
 from bobgym.labelers.model.contact import FootParams
 from bobgym.labelers.ocp.lip_step import LipStepProblem
+from bobgym.labelers.ocp.stepping import TOUCHDOWN
 from bobgym.models import load_model
 
 SL, T_MIN = 0.4, 0.3
@@ -53,6 +54,16 @@ def test_nlp_equals_closed_form(kind: str, closed) -> None:
         assert _nlp(kind, x, "max") == pytest.approx(hi, abs=1e-3)
         if kind != "cb1":
             assert _nlp(kind, x, "min") == pytest.approx(lo, abs=1e-3)
+
+
+def test_what_binds_is_timed_in_seconds_of_the_free_horizon() -> None:
+    """The stepping splines run in tau, the horizon a coordinate: ``binding`` scales to seconds
+    (the CB1 optimum's horizon at its bound, min swing / TOUCHDOWN = 3 s, binds throughout)."""
+    tr = _transcription("cb1")
+    res = st.solve_point(tr, tr.problem.parameters(0.0, SL), "max", None)
+    horizon = res.w[1]
+    assert horizon == pytest.approx(T_MIN / TOUCHDOWN, abs=1e-2)
+    assert tr.binding(res.w)["range T"] == pytest.approx((0.0, horizon))
 
 
 def test_bounded_step_equals_the_longest_step(closed) -> None:

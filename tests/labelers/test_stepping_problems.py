@@ -9,8 +9,8 @@ import pytest
 from bobgym import catalogue
 from bobgym.labelers import steppability as st
 from bobgym.labelers.bob import TRANSCRIPTION
-from bobgym.labelers.ocp.stepping import StepProblem
-from bobgym.labelers.ocp.transcription import Transcription
+from bobgym.labelers.ocp.stepping import PIN_SLACK, PIN_TOL, StepProblem
+from bobgym.labelers.ocp.transcription import KNOTS_ONLY_BAND, Transcription
 from bobgym.labelers.ocp.wholebody import WholeBodyProblem
 from bobgym.models import load_model
 
@@ -246,6 +246,27 @@ def test_the_tied_multipliers_carry_over_to_the_rows_the_untied_problem_shares()
         untied.carry_multipliers(tied, (lam_x[:-1], lam_g))
 
 
+def test_the_touch_down_pin_is_an_equality_at_the_knots_and_a_band_between_them() -> None:
+    """CB1's touched-down foot: pinned at the knots, within KNOTS_ONLY_BAND of PIN_TOL at the
+    interior points (without the band the human's foot slid 8.75 mm between two knots, failing
+    the re-check), and free at both while the schedule says single support."""
+    cfg = st.StepConfig("darwin", 0.057, boundaries=("cb1",))
+    tr = st.transcription(cfg, st.make_problem(cfg, "cb1"))
+    keys = tr.row_keys()
+    assert len(keys) == tr.lbg.size
+    width = {"path": [], "interior": []}
+    for k, lo, hi in zip(keys, tr.lbg, tr.ubg):
+        if k[-2] == "touch-down pin":
+            shape = tr.shape_knots[k[1]] if k[0] == "path" else tr.shape_interior[k[1] - 1][k[2]]
+            width[k[0]].append((shape, hi - lo))
+    for where, band in (("path", 0.0), ("interior", 2 * KNOTS_ONLY_BAND * PIN_TOL)):
+        rows = np.array(width[where])
+        down, up = rows[rows[:, 0] == 0.0, 1], rows[rows[:, 0] == 1.0, 1]
+        assert down.size and up.size, where
+        assert np.allclose(down, band, rtol=0, atol=1e-12), where
+        assert np.all(up >= 2 * PIN_SLACK), where
+
+
 def test_darwin_s_ds_point_at_a_short_step_converges_by_continuation() -> None:
     """Measured: a cold untied DARwIn DS solve at 0.01 m ends max_iter (500 iterations); the
     tied start and one rung (4 mm, below the first), warm from the tied multipliers, converge
@@ -322,9 +343,10 @@ def test_darwin_s_sub_is_above_its_ss_bsb_and_steps_in_the_shortest_swing() -> N
 def test_darwin_s_cb1_at_home_converges_from_the_short_swing_and_is_beyond_its_ss_bsb() -> None:
     """The chain's first CB1 point by its start (:func:`cb1_continuation`; cold at the set's
     0.2 s it ended at the iteration limit): the one-step capture boundary at the home COM lies
-    beyond the SS BSB's end (measured 0.556 against 0.514 m/s, docs/stepping.md), its swing the
-    shortest allowed. Slow, and machine-dependent: it passed on the CI machine of 2026-12-23; on
-    the AMD EPYC machine of 2026-12-24 the same cold start ends at the iteration limit (750 s)."""
+    beyond the SS BSB's end (measured 0.550 against 0.514 m/s, docs/stepping.md), its swing the
+    shortest allowed. Slow, and machine-dependent: before the touch-down pin's band it passed on
+    the CI machine of 2026-12-23 and ended at the iteration limit on the AMD EPYC machine of
+    2026-12-24 (750 s); with the band it passes there (249 s, 2026-12-25)."""
     cfg = st.StepConfig("darwin", 0.057, swing=(0.0, 0.01), boundaries=("ss", "cb1"))
     x = round(st.make_problem(cfg, "ss").home_x(), 6)
     ss, cb1 = (st.run_chain(cfg, None, {}, (kind, "max", [[x]]))[0] for kind in ("ss", "cb1"))
