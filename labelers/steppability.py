@@ -14,7 +14,8 @@ A COM state of single support (x, v) is ``balanced`` inside the SS BSB, ``steppa
 with v up to CB1's v_max, ``falling`` otherwise, and ``unknown`` where a boundary it depends on
 has no value at that x (a solver failure is never a label). Each (boundary, direction) is one job:
 a chain over x walking outward from the home COM, warm-started from its last converged neighbour
-(a two-legged chain's first DS or CB1 point by a continuation), stopping after ``stop_after``
+(a two-legged chain's first DS or CB1 point by a continuation, and a point whose warm solve
+fails cold, the same way), stopping after ``stop_after``
 points without a value; an optimum that fails the re-check is polished 1 % inwards. Jobs run in
 processes and write one part file per point (resumable, warm from the stored points,
 :mod:`bobgym.labelers.dataset`).
@@ -356,6 +357,35 @@ def cb1_continuation(
     return solve_point(tr, par, direction, first).after(first)
 
 
+def cold_start(
+    cfg: StepConfig, tr: Transcription, par: np.ndarray, kind: str, direction: str
+) -> PointResult:
+    """A point's solve with no neighbour to start from: a two-legged model's DS point (a cold
+    untied start fails) and CB1 point by their continuations, any other by IPOPT from the
+    transcription's own initial guess."""
+    if cfg.family == catalogue.TWO_LEG and kind == "ds" and cfg.step_length > 0:
+        return ds_continuation(cfg, tr, par, direction)
+    if cfg.family == catalogue.TWO_LEG and kind == "cb1":
+        return cb1_continuation(cfg, tr, par, direction)
+    return solve_point(tr, par, direction, None)
+
+
+def chain_point(
+    cfg: StepConfig, tr: Transcription, par: np.ndarray, kind: str, direction: str,
+    warm: PointResult | None,
+) -> PointResult:  # fmt: skip
+    """A chain's point: warm from its neighbour's optimum ``warm``, and by :func:`cold_start`
+    where there is none or the warm solve fails (a neighbour's optimum can lead IPOPT astray
+    where its own start does not: DARwIn's SS min 1 cm behind home, docs/stepping.md); the
+    time of every attempt counted."""
+    if warm is None:
+        return cold_start(cfg, tr, par, kind, direction)
+    res = solve_point(tr, par, direction, warm)
+    if res.status == "ok":
+        return res
+    return cold_start(cfg, tr, par, kind, direction).after(res)
+
+
 def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[dict]:
     """One (boundary, direction) job in this process; each finished point a part file."""
     kind, direction, legs = job
@@ -376,13 +406,7 @@ def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[
                 if i == 0 and j == 0:
                     origin = warm
             else:
-                cold = warm is None and cfg.family == catalogue.TWO_LEG
-                if cold and kind == "ds" and cfg.step_length > 0:  # a cold untied start fails
-                    res = ds_continuation(cfg, tr, par, direction)
-                elif cold and kind == "cb1":
-                    res = cb1_continuation(cfg, tr, par, direction)
-                else:
-                    res = solve_point(tr, par, direction, warm)
+                res = chain_point(cfg, tr, par, kind, direction, warm)
                 row = _row(cfg, kind, x, y, direction, res, tr)
                 if out is not None:
                     traj = {"model": cfg.model, "x": float(x), "y": float(y),

@@ -218,6 +218,34 @@ def test_a_cold_two_legged_cb1_point_starts_with_the_shortest_swing(monkeypatch)
     assert calls == [(short, 0.0, None)]
 
 
+def test_a_point_whose_warm_solve_fails_is_solved_cold(monkeypatch) -> None:
+    """Measured: DARwIn's SS min 1 cm behind home, warm from home, ends ``infeasible`` (175
+    iterations) where a cold start converges (-0.419 m/s, 86). A failed warm solve is tried
+    again cold, both attempts' time counted; a failed cold one is not tried again."""
+    from bobgym.labelers.ocp.transcription import PointResult
+
+    calls, cold_fails = [], []
+
+    def fake(tr, par, direction, warm):
+        x = float(par[0])
+        calls.append((x, warm is None))
+        ok = warm is None and not cold_fails if x else True
+        w = np.full(3 * tr.problem.nv, x)
+        return PointResult("ok" if ok else "infeasible", 0.5, 0.5, 3.0, 10, 0.1, "-", w, None)
+
+    monkeypatch.setattr(st, "solve_point", fake)
+    cfg = st.StepConfig("darwin", 0.057, boundaries=("ss",))
+    rows = st.run_chain(cfg, None, {}, ("ss", "min", [[0.0, -0.01]]))
+    assert calls == [(0.0, True), (-0.01, False), (-0.01, True)]
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    assert [r["solve_s"] for r in rows] == [3.0, 6.0] and rows[1]["iterations"] == 20
+    calls.clear()
+    cold_fails.append(True)
+    rows = st.run_chain(cfg, None, {}, ("ss", "min", [[0.0, -0.01]]))
+    assert calls == [(0.0, True), (-0.01, False), (-0.01, True)]
+    assert rows[1]["status"] == "infeasible" and rows[1]["solve_s"] == 6.0
+
+
 def test_the_tied_multipliers_carry_over_to_the_rows_the_untied_problem_shares() -> None:
     """The continuation's first rung starts from the tied optimum's multipliers: a row gets the
     tied row with its key (the same constraint at the same point: the same bounds), the rows the
