@@ -229,7 +229,7 @@ def test_a_point_whose_warm_solve_fails_is_solved_cold(monkeypatch) -> None:
     def fake(tr, par, direction, warm):
         x = float(par[0])
         calls.append((x, warm is None))
-        ok = warm is None and not cold_fails if x else True
+        ok = (warm is None and not cold_fails) if x else True  # home (x = 0) always converges
         w = np.full(3 * tr.problem.nv, x)
         return PointResult("ok" if ok else "infeasible", 0.5, 0.5, 3.0, 10, 0.1, "-", w, None)
 
