@@ -34,6 +34,7 @@ class LipStepProblem(BobProblem):
     horizon = 1.0
     n_par = 6
     nv = 3
+    i_T = 1
 
     def __init__(
         self,
@@ -99,10 +100,6 @@ class LipStepProblem(BobProblem):
 
     def constant_coordinates(self) -> list[int]:
         return [1, 2]
-
-    def seconds(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """``t`` is tau, the fraction of the horizon: times ``T`` the horizon coordinate."""
-        return t * q[0, 1]
 
     def q_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         if self.kind in ("ss", "ds"):

@@ -289,10 +289,6 @@ class StepProblem(BobProblem):
     def constant_coordinates(self) -> list[int]:
         return [self.i_T, self.i_sl] + [self.index(n) for n in self.lock]
 
-    def seconds(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """``t`` is tau, the fraction of the horizon: times ``T`` the horizon coordinate."""
-        return t * q[0, self.i_T]
-
     def q_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         m, st = self.model, self.feet
         lo, hi = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)

@@ -107,6 +107,9 @@ class BobProblem(ABC):
     model: mujoco.MjModel
     nv: int
     horizon: float = 3.0
+    #: the horizon's coordinate where the horizon is free (the spline then runs over tau in
+    #: [0, 1]); None: the horizon is fixed, the spline in seconds
+    i_T: int | None = None
     #: size of the problem's parameters ``par`` (a BoB point's: ``[x, y, lean_sign]``)
     n_par: int = 3
 
@@ -132,9 +135,8 @@ class BobProblem(ABC):
         return []
 
     def seconds(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """The times ``t`` of a solution's spline ``q`` (rows: times) in seconds: as they are (a
-        fixed horizon; a problem with its horizon as a coordinate scales them by it)."""
-        return t
+        """The times ``t`` of a solution's spline ``q`` (rows: times) in seconds."""
+        return t if self.i_T is None else t * q[0, self.i_T]
 
     @abstractmethod
     def com_state(self, q: ca.SX, qd: ca.SX) -> ca.SX:
