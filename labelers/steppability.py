@@ -210,20 +210,25 @@ def parameters(cfg: StepConfig, problem, x: float) -> np.ndarray:
 
 
 def chains(cfg: StepConfig) -> list[tuple[str, str, list[list[float]]]]:
-    """One job per (boundary, direction): ``(boundary, direction, [forward x, backward x])``."""
+    """One job per (boundary, direction): ``(boundary, direction, [forward x, backward x])``,
+    on one grid of spacing ``s`` through the home COM x; a chain walks out from the grid point
+    nearest its rest posture's COM x: the home COM's, and for ``ds`` the support's middle (the
+    human's DS states at 0.55 m have no posture at the home COM x; docs/stepping.md)."""
     model = load_model(cfg.model)
     x0 = round(float(home_com(model)[0]), 6)
     fl, hl = custom_numeric(model, "foot_fl"), custom_numeric(model, "foot_hl")
     lo, hi = cfg.x_range or (-hl - fl, cfg.step_length + 2 * fl - hl)
     s = cfg.grid_spacing()
-    fwd = [round(x0 + k * s, 6) for k in range(int(np.floor((hi - x0) / s)) + 1)]
-    bwd = [round(x0 - k * s, 6) for k in range(1, int(np.floor((x0 - lo) / s)) + 1)]
-    if cfg.max_points is not None:
-        fwd, bwd = fwd[: cfg.max_points], bwd[: cfg.max_points]
+    n_lo, n_hi = int(np.floor((x0 - lo) / s)), int(np.floor((hi - x0) / s))
     jobs = []
     for b in cfg.boundaries:
         if cfg.family == catalogue.LIP and b == "sub":
             continue  # unbounded: the closed form (capture.sub)
+        k0 = min(max(round(cfg.step_length / 2 / s), -n_lo), n_hi) if b == "ds" else 0
+        fwd = [round(x0 + k * s, 6) for k in range(k0, n_hi + 1)]
+        bwd = [round(x0 + k * s, 6) for k in range(k0 - 1, -n_lo - 1, -1)]
+        if cfg.max_points is not None:
+            fwd, bwd = fwd[: cfg.max_points], bwd[: cfg.max_points]
         for d in BOUNDARIES[b]:
             jobs.append((b, d, [leg for leg in (fwd, bwd) if leg]))
     return jobs
@@ -249,7 +254,10 @@ def _torque_model(problem) -> str:
 
 
 def solve_point(tr: Transcription, par: np.ndarray, direction: str, warm) -> PointResult:
-    """One point, warm-started from a neighbour's result ``warm`` when there is one; a failed
+    """One point, warm-started from a neighbour's result ``warm`` when there is one; a cold
+    solve stopped by IPOPT's iteration limit goes on once from its last iterate with the warm
+    options and no multipliers (a fresh barrier at a small mu: the human's cold DS ends at
+    0.55 m, each 500 iterations short, converge in 87 and 121 more; docs/stepping.md); a failed
     warm start other than by local infeasibility is retried with the monotone barrier, and an
     optimum that fails the re-check is polished (:func:`polish`)."""
     problem = tr.problem
@@ -259,6 +267,9 @@ def solve_point(tr: Transcription, par: np.ndarray, direction: str, warm) -> Poi
     if warm is None:
         w0 = problem.guess(par[0], par[1], tr.t, par)
         res = tr.solve_state(par, sign, free, w0)
+        if res.status == "max_iter":
+            fresh = (np.zeros(tr.lbw.size), np.zeros(tr.lbg.size))
+            res = tr.solve_state(par, sign, free, res.w, fresh).after(res)
     else:
         res = tr.solve_state(par, sign, free, warm.w, warm.multipliers)
         if res.status not in ("ok", "infeasible") and warm.multipliers is not None:
@@ -316,18 +327,23 @@ def ds_continuation(
     by side (which converges cold), then the untied one at each :func:`ladder` step length (each
     at its own reference height, the last at ``par``), warm from the last that converged; a rung
     that fails is tried again halfway from there, up to DS_HALVINGS times in a row, then ends it
-    with its status (the time of every solve counted)."""
-    x = float(par[0])
+    with its status (the time of every solve counted). Along the ladder the COM keeps its offset
+    from the support's middle (at ``par``'s x and step length)."""
+    x = float(par[0]) - cfg.step_length / 2  # the COM x of step 0
+
+    def at(sl: float) -> float:
+        return x + sl / 2
+
     tied = make_problem(cfg, "ds", symmetric=True)
     tied_tr = transcription(cfg, tied)
-    res = solve_point(tied_tr, tied.parameters(x, cfg.swing, 0.0), direction, None)
+    res = solve_point(tied_tr, tied.parameters(at(0.0), cfg.swing, 0.0), direction, None)
     if res.multipliers is not None:  # on the rows the two problems share
         res.multipliers = tr.carry_multipliers(tied_tr, res.multipliers)
     spent_s, iterations = res.solve_s, res.iterations
     rungs, k, last, halvings = ladder(cfg), 0, 0.0, 0
     while res.status == "ok" and k < len(rungs):
         sl = rungs[k]
-        rung = par if sl == cfg.step_length else tr.problem.parameters(x, cfg.swing, sl)
+        rung = par if sl == cfg.step_length else tr.problem.parameters(at(sl), cfg.swing, sl)
         trial = solve_point(tr, rung, direction, res)
         spent_s, iterations = spent_s + trial.solve_s, iterations + trial.iterations
         if trial.status == "ok":
@@ -360,14 +376,18 @@ def cb1_continuation(
 def cold_start(
     cfg: StepConfig, tr: Transcription, par: np.ndarray, kind: str, direction: str
 ) -> PointResult:
-    """A point's solve with no neighbour to start from: a two-legged model's DS point (a cold
-    untied start fails) and CB1 point by their continuations, any other by IPOPT from the
-    transcription's own initial guess."""
-    if cfg.family == catalogue.TWO_LEG and kind == "ds" and cfg.step_length > 0:
-        return ds_continuation(cfg, tr, par, direction)
-    if cfg.family == catalogue.TWO_LEG and kind == "cb1":
+    """A point's solve with no neighbour to start from: by IPOPT from the transcription's own
+    initial guess, except a two-legged model's CB1 point (by its continuation) and DS point
+    (directly, and where that fails by its continuation: the human's DS converges directly at
+    0.55 m, its continuation stalls at a few mm; DARwIn's converged by the continuation where
+    a direct start failed; docs/stepping.md)."""
+    two_legs = cfg.family == catalogue.TWO_LEG
+    if two_legs and kind == "cb1":
         return cb1_continuation(cfg, tr, par, direction)
-    return solve_point(tr, par, direction, None)
+    res = solve_point(tr, par, direction, None)
+    if res.status == "ok" or not (two_legs and kind == "ds" and cfg.step_length > 0):
+        return res
+    return ds_continuation(cfg, tr, par, direction).after(res)
 
 
 def chain_point(

@@ -25,7 +25,8 @@ linear in them (:class:`~bobgym.labelers.model.two_feet.TwoFootModel`).
 The remaining constraints are the standing BoB's: joint ranges and strengths (the model's torque
 model), joint speed limits where the model has them (the servos' no-load speed), the torso-hip
 coupling on the stance hip where there is a lumbar joint, the initial COM at ``(x, y)`` with zero
-vertical velocity and zero centroidal angular momentum, and the lean rule. ``lock`` holds joints
+vertical velocity and zero centroidal angular momentum, and the lean rule (not in untied
+``ds``: :meth:`StepProblem.lean_sign`). ``lock`` holds joints
 at 0 (the paper's constrained arms); ``trunk_pitch`` (rad) bounds the trunk's world pitch at
 every time either way, the upright-trunk variant of the state labeler.
 """
@@ -55,6 +56,7 @@ MIN_SWING_TIME = 0.2  # s, cb1 and sub: the swing lasts at least this long
 PIN_TOL = 1e-3  # m, rad: the pinned foot's pose between the knots
 PIN_SLACK = 10.0  # cb1: the touch-down pins' bounds (m, rad) before the touch-down
 REST_DROP = 0.01  # m, the sampled COM height: the reference posture's lowered by 1 cm
+START_KNEE = 0.25  # rad, the knees' flexion the guesses' start postures keep near (the standing's)
 # m, every non-foot geom above the floor at the knots and interior points: at 1 mm the human's
 # hands, brought down to the floor by the forward SS end, dipped 2 mm between them
 CLEARANCE = 4e-3
@@ -315,6 +317,15 @@ class StepProblem(BobProblem):
             y = self.reference_height(swing, step_length)
         return np.array([x, y, self.lean_sign(x), swing[0], swing[1], step_length])
 
+    def lean_sign(self, x: float) -> float:
+        """The standing BoB's lean rule about the home COM x; off (0) for untied ``ds``, which
+        the paper states without one: with the torso-hip coupling on the rear hip it left no
+        state at all for some x of a long step (the human at 0.55 m: none with the trunk
+        forward behind home + 0.321 m, none back ahead of home + 0.344; docs/stepping.md)."""
+        if self.kind == "ds" and not self.symmetric:
+            return 0.0
+        return super().lean_sign(x)
+
     def reference_height(self, swing: tuple[float, float], step_length: float) -> float:
         """The sampled COM height: that of the posture nearest upright (COM over the support's
         middle, trunk upright) for this swing foot or step length, lowered by REST_DROP (for
@@ -340,24 +351,49 @@ class StepProblem(BobProblem):
 
     def posture(
         self, x: float, y: float | None, swing: tuple[float, float], step_length: float,
-        on_ground: bool | None = None,
+        on_ground: bool | None = None, lean: float | None = None,
     ) -> tuple[np.ndarray, float]:  # fmt: skip
         """A static posture (joint angles) with its COM nearest ``(x, y)`` (``y`` None: x only),
         the other foot at ``swing`` from the stance ankle, or flat on the ground at
-        ``step_length`` (``on_ground``; default: ``ds``), locked joints at 0: ``(r, miss m)``."""
+        ``step_length`` (``on_ground``; default: ``ds``), locked joints at 0: ``(r, miss m)``.
+        With a ``lean`` sign (a guess's start posture) it keeps the initial rules too, the lean
+        rule and the torso-hip coupling, and keeps the knees near START_KNEE."""
         nj = self.n_joints
         on_ground = self.kind == "ds" if on_ground is None else on_ground
         r, o, rel, (lbx, ubx) = self._static(margin=1e-3)
         target = (step_length, 0.0) if on_ground else swing
-        g = [rel - ca.DM(target)]
+        g, lbg, ubg = [rel - ca.DM(target)], [0.0, 0.0], [0.0, 0.0]
         if on_ground:
             g.append(o["pin"][2])
-        miss = (o["com"][0] - x) ** 2 + ((o["com"][2] - y) ** 2 if y is not None else 0)
-        nominal = np.clip(np.zeros(nj), lbx, ubx)
-        f = 1e4 * miss + 1e-2 * ca.sumsqr(r - nominal) + 1e-1 * o["trunk"] ** 2
-        solver = ca.nlpsol("step_posture", "ipopt", {"x": r, "f": f, "g": ca.vertcat(*g)}, QUIET)
-        sol = solver(x0=nominal, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
-        out = np.array(sol["x"]).ravel()
+            lbg.append(0.0)
+            ubg.append(0.0)
+        if lean is not None:
+            g.append(lean * o["trunk"])
+            lbg.append(0.0)
+            ubg.append(np.inf)
+            if self.has_torso:  # relaxed as on the path: the product is degenerate at 0
+                hip = r[self.feet.index(f"hip_{self.feet.stance}")]
+                g.append(r[self.feet.index("torso")] * hip)
+                lbg.append(-COUPLING_EPS)
+                ubg.append(np.inf)
+        nominal = np.zeros(nj)
+        if lean is not None:  # a start posture: the knees bent where they can (with both
+            # straight a DS posture is a rigid triangle, its hips cannot move to first order,
+            # and IPOPT stopped DARwIn's direct DS start there at v = 0.0004 m/s)
+            knees = [k for k, n in enumerate(self.feet.names) if n.startswith("knee")]
+            nominal[knees] = START_KNEE
+        nominal = np.clip(nominal, lbx, ubx)
+        f = 1e-2 * ca.sumsqr(r - nominal) + 1e-1 * o["trunk"] ** 2
+        com = o["com"][[0, 2]] - ca.DM([x, 0.0 if y is None else y])
+        # the closest posture in x, then (given a y) from it the COM where asked exactly, or
+        # else the closest in (x, y): from the joints' zero a penalty on the miss stalled 6 mm
+        # short of the human's DS middle at 0.55 m, and 13 cm short of its home COM x
+        out = _static_nlp(r, 1e4 * com[0] ** 2 + f, g, lbg, ubg, lbx, ubx, nominal)
+        if y is not None:
+            exact = _static_nlp(r, f, g + [com], lbg + [0, 0], ubg + [0, 0], lbx, ubx, out, True)
+            if exact is None:
+                exact = _static_nlp(r, 1e4 * ca.sumsqr(com) + f, g, lbg, ubg, lbx, ubx, out)
+            out = exact
         com = np.array(self.quantities(r=out, rd=np.zeros(nj), rdd=np.zeros(nj),
                                        split=np.zeros(3), push=0.0)["com"]).ravel()  # fmt: skip
         return out, float(np.hypot(com[0] - x, 0.0 if y is None else com[2] - y))
@@ -385,7 +421,7 @@ class StepProblem(BobProblem):
         ``ds``) or into the stepped posture (``sub``, ``cb1``) by the touch-down."""
         par = self.parameters(x, y=y) if par is None else np.asarray(par, dtype=float)
         swing, sl = (par[3], par[4]), par[5]
-        start, _ = self.posture(x, y, swing, sl)
+        start, _ = self.posture(x, y, swing, sl, lean=par[2])
         if self.kind in ("ss", "ds"):
             end, T, t_end = self.posture(self._rest_x(sl), y, swing, sl)[0], self.fixed_horizon, 0.5
         else:
@@ -409,3 +445,16 @@ class StepProblem(BobProblem):
 
     def home_x(self) -> float:
         return float(self.home[0])
+
+
+def _static_nlp(
+    r: ca.SX, f: ca.SX, g: list, lbg: list, ubg: list, lbx: np.ndarray, ubx: np.ndarray,
+    x0: np.ndarray, need: bool = False,
+) -> np.ndarray | None:  # fmt: skip
+    """IPOPT on a static-posture NLP from ``x0``: its solution, or None where it fails and
+    ``need`` says that a failure counts."""
+    solver = ca.nlpsol("step_posture", "ipopt", {"x": r, "f": f, "g": ca.vertcat(*g)}, QUIET)
+    sol = solver(x0=np.clip(x0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    if need and not solver.stats()["success"]:
+        return None
+    return np.array(sol["x"]).ravel()

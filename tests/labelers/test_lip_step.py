@@ -194,3 +194,32 @@ def test_a_polish_at_the_iteration_limit_counts_if_it_passes_the_recheck(
     res = st.solve_point(tr, tr.problem.parameters(0.0, SL), "max", None)
     assert res.status == status
     assert (res.value is not None) == (status == "ok")
+
+
+def test_a_cold_solve_at_the_iteration_limit_goes_on_from_its_last_iterate(monkeypatch) -> None:
+    """A cold extreme stopped by IPOPT's iteration limit is solved once more from its last
+    iterate with the warm options and no multipliers (zeros), its time and iterations counted;
+    a warm start is not (its own retry is the monotone barrier)."""
+    tr = _transcription("ss")
+    solve = tr.solve_state
+    calls, stop = [], [True]
+
+    def limited(par, sign, knot0, w0, multipliers=None, monotone=False):
+        res = solve(par, sign, knot0, w0, multipliers, monotone)
+        calls.append((w0.copy(), multipliers))
+        if stop:  # the first solve only
+            stop.clear()
+            res.status, res.value, res.w = "max_iter", None, res.w + 1e-3
+        return res
+
+    monkeypatch.setattr(tr, "solve_state", limited)
+    res = st.solve_point(tr, tr.problem.parameters(0.0, SL), "max", None)
+    assert len(calls) == 2 and calls[0][1] is None
+    first_w = calls[0][0]
+    lam_x, lam_g = calls[1][1]
+    assert not np.any(lam_x) and not np.any(lam_g) and lam_g.size == tr.lbg.size
+    assert not np.allclose(calls[1][0], first_w)  # from the last iterate, not the guess
+    assert res.status == "ok" and res.iterations > 0
+    calls.clear()
+    again = st.solve_point(tr, tr.problem.parameters(0.05, SL), "max", res)
+    assert again.status == "ok" and len(calls) == 1

@@ -86,6 +86,34 @@ def test_postures_place_the_other_foot(name: str) -> None:
         np.testing.assert_allclose(rel, want, atol=1e-6)
 
 
+def test_a_ds_chain_walks_out_from_the_support_s_middle_without_the_lean_rule() -> None:
+    """One x grid through the home COM for every boundary; the DS chains start at its point
+    nearest the support's middle, the others at the home COM. The human's DS states at 0.55 m
+    have no posture at the home COM x (over 10 cm short) and one exactly at the middle, with
+    the torso-hip coupling; the untied DS problem has no lean rule (the tied one keeps the
+    standing BoB's)."""
+    cfg = st.StepConfig("human_step", 0.55, boundaries=("ss", "ds"), max_points=2)
+    legs = {(b, d): xs for b, d, xs in st.chains(cfg)}
+    model = load_model("human_step")
+    ds, ss = StepProblem(model, "ds"), StepProblem(model, "ss")
+    x0, s = round(ds.home_x(), 6), cfg.grid_spacing()
+    k = round(0.275 / s)
+    assert k == 12
+    for d in ("max", "min"):
+        np.testing.assert_allclose(legs["ss", d], [[x0, x0 + s], [x0 - s, x0 - 2 * s]])
+        want = [[x0 + k * s, x0 + (k + 1) * s], [x0 + (k - 1) * s, x0 + (k - 2) * s]]
+        np.testing.assert_allclose(legs["ds", d], want)
+    assert ds.lean_sign(x0 - 0.1) == ds.lean_sign(x0 + 0.1) == 0.0
+    tied = StepProblem(model, "ds", symmetric=True)
+    assert tied.lean_sign(x0 - 0.01) == ss.lean_sign(x0 - 0.01) == -1.0
+    assert tied.lean_sign(x0) == ss.lean_sign(x0) == 1.0
+    y = ds.reference_height((0.0, 0.0), 0.55)
+    assert ds.posture(ds.home_x(), y, (0.0, 0.0), 0.55, lean=0.0)[1] > 0.1
+    r, miss = ds.posture(ds.home_x() + 0.275, y, (0.0, 0.0), 0.55, lean=0.0)
+    assert miss < 1e-6
+    assert r[ds.feet.index("torso")] * r[ds.feet.index("hip_r")] >= -1e-3
+
+
 def test_bad_problem_options_are_refused() -> None:
     model = load_model("human_step")
     with pytest.raises(ValueError, match="unknown stepping problem"):
@@ -141,18 +169,21 @@ def test_the_ds_continuation_s_ladder_doubles_to_the_step_length() -> None:
 
 
 def test_a_cold_two_legged_ds_point_starts_tied_and_walks_the_ladder(monkeypatch) -> None:
-    """A chain's first DS point: the tied problem (feet side by side) cold, then the untied one
-    at each rung warm from the last that converged, the last rung at the chain's own parameters;
-    a failed rung is tried again halfway from the last, DS_HALVINGS times, then the point ends
-    with its status. The row counts every solve's time."""
+    """A chain's first DS point: directly, and where that fails the tied problem (feet side by
+    side) cold, then the untied one at each rung warm from the last that converged, the last
+    rung at the chain's own parameters; a failed rung is tried again halfway from the last,
+    DS_HALVINGS times, then the point ends with its status. The row counts every solve's
+    time; the COM keeps its offset from the support's middle along the ladder."""
     from bobgym.labelers.ocp.transcription import PointResult
 
-    calls, fails = [], []
+    calls, fails, direct = [], [], []
 
     def fake(tr, par, direction, warm):
         step = float(par[5])
-        calls.append((tr.problem.symmetric, step, None if warm is None else warm.w[0], warm))
-        status = "max_iter" if fails[0](step) else "ok"
+        calls.append((tr.problem.symmetric, step, None if warm is None else warm.w[0], warm,
+                      float(par[0])))  # fmt: skip
+        cold_untied = warm is None and not tr.problem.symmetric
+        status = "max_iter" if (fails[0](step) or cold_untied and not direct) else "ok"
         w = np.full(3 * tr.problem.nv, step)  # the warm start says which rung it came from
         lam = (np.zeros(tr.lbw.size), np.ones(tr.lbg.size))
         return PointResult(status, 0.3, 0.3, 2.0, 10, 0.1, "pin", w, lam)
@@ -171,17 +202,26 @@ def test_a_cold_two_legged_ds_point_starts_tied_and_walks_the_ladder(monkeypatch
         (lambda sl: r[1] < sl <= r[2], "max_iter",
          [0.0, r[0], r[1], r[2], q, (r[1] + q) / 2], [None, 0.0, r[0], r[1], r[1], r[1]]),
     ]  # fmt: skip
+    x = 0.03
     for fail, status, steps, warm_from in cases:
         calls.clear()
         fails[:] = [fail]
-        rows = st.run_chain(cfg, None, {}, ("ds", "max", [[0.0]]))
-        assert [c[1] for c in calls] == pytest.approx(steps)
-        assert [c[2] for c in calls] == pytest.approx(warm_from)
-        assert [c[0] for c in calls] == [True] + [False] * (len(steps) - 1)
-        carried = calls[1][3].multipliers[1]  # the tied problem's, on the rows they share
+        rows = st.run_chain(cfg, None, {}, ("ds", "max", [[x]]))
+        assert calls[0][:3] == (False, 0.057, None)  # the direct start, failed
+        ladder = calls[1:]
+        assert [c[1] for c in ladder] == pytest.approx(steps)
+        assert [c[2] for c in ladder] == pytest.approx(warm_from)
+        assert [c[0] for c in ladder] == [True] + [False] * (len(steps) - 1)
+        assert [c[4] - c[1] / 2 for c in ladder] == pytest.approx([x - 0.057 / 2] * len(steps))
+        carried = ladder[1][3].multipliers[1]  # the tied problem's, on the rows they share
         assert 0 < carried.sum() < carried.size and set(carried) == {0.0, 1.0}
-        assert all(c[3].multipliers[1].all() for c in calls[2:])
-        assert rows[0]["status"] == status and rows[0]["solve_s"] == 2.0 * len(steps)
+        assert all(c[3].multipliers[1].all() for c in ladder[2:])
+        assert rows[0]["status"] == status and rows[0]["solve_s"] == 2.0 * (len(steps) + 1)
+    direct.append(True)  # a direct start that converges is the point
+    calls.clear()
+    fails[:] = [lambda sl: False]
+    rows = st.run_chain(cfg, None, {}, ("ds", "max", [[x]]))
+    assert [c[:3] for c in calls] == [(False, 0.057, None)] and rows[0]["status"] == "ok"
 
 
 def test_a_cold_two_legged_cb1_point_starts_with_the_shortest_swing(monkeypatch) -> None:
