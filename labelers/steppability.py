@@ -379,8 +379,8 @@ def cold_start(
     """A point's solve with no neighbour to start from: by IPOPT from the transcription's own
     initial guess, except a two-legged model's CB1 point (by its continuation) and DS point
     (directly, and where that fails by its continuation: the human's DS converges directly at
-    0.55 m, its continuation stalls at a few mm; DARwIn's converged by the continuation where
-    a direct start failed; docs/stepping.md)."""
+    0.55 m, its continuation stalls at a few mm; DARwIn's, by the continuation only before the
+    start postures of 2026-12-25, now directly too; docs/stepping.md)."""
     two_legs = cfg.family == catalogue.TWO_LEG
     if two_legs and kind == "cb1":
         return cb1_continuation(cfg, tr, par, direction)
