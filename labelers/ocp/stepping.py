@@ -219,8 +219,7 @@ class StepProblem(BobProblem):
                   knots_only=True)  # fmt: skip
         self._torques(c, r, rd, o["tau"])
         if self.has_torso:  # torso-hip coupling of the stance hip (the standing BoB's rule)
-            coupling = r[self.feet.index("torso")] * r[self.feet.index(f"hip_{self.feet.stance}")]
-            c.add("torso-hip coupling", coupling, -COUPLING_EPS, np.inf, tol=1e-3)
+            c.add("torso-hip coupling", self._coupling(r), -COUPLING_EPS, np.inf, tol=1e-3)
         if self.symmetric:
             for name in self.feet.names:
                 if name in self.lock:  # held at 0 on both sides already
@@ -229,6 +228,10 @@ class StepProblem(BobProblem):
                     diff = r[self.feet.index(name)] - r[self.feet.index(name[:-2] + "_l")]
                     c.add(f"symmetric {name[:-2]}", diff, 0.0, 0.0, tol=1e-5)
         return c
+
+    def _coupling(self, r: ca.SX) -> ca.SX:
+        """The torso-hip coupling's product: the torso's angle times the stance hip's."""
+        return r[self.feet.index("torso")] * r[self.feet.index(f"hip_{self.feet.stance}")]
 
     def _torques(self, c: Constraints, r: ca.SX, rd: ca.SX, tau: ca.SX) -> None:
         """Joint torques within the strength, joint speeds within the speed limits."""
@@ -362,24 +365,19 @@ class StepProblem(BobProblem):
         on_ground = self.kind == "ds" if on_ground is None else on_ground
         r, o, rel, (lbx, ubx) = self._static(margin=1e-3)
         target = (step_length, 0.0) if on_ground else swing
-        g, lbg, ubg = [rel - ca.DM(target)], [0.0, 0.0], [0.0, 0.0]
+        c = Constraints()
+        c.add("other ankle", rel - ca.DM(target), 0.0, 0.0)
         if on_ground:
-            g.append(o["pin"][2])
-            lbg.append(0.0)
-            ubg.append(0.0)
-        if lean is not None:
-            g.append(lean * o["trunk"])
-            lbg.append(0.0)
-            ubg.append(np.inf)
-            if self.has_torso:  # relaxed as on the path: the product is degenerate at 0
-                hip = r[self.feet.index(f"hip_{self.feet.stance}")]
-                g.append(r[self.feet.index("torso")] * hip)
-                lbg.append(-COUPLING_EPS)
-                ubg.append(np.inf)
+            c.add("other foot flat", o["pin"][2], 0.0, 0.0)
         nominal = np.zeros(nj)
-        if lean is not None:  # a start posture: the knees bent where they can (with both
-            # straight a DS posture is a rigid triangle, its hips cannot move to first order,
-            # and IPOPT stopped DARwIn's direct DS start there at v = 0.0004 m/s)
+        if lean is not None:  # a start posture: the initial rules, and the knees bent where
+            # they can (with both straight a DS posture is a rigid triangle, its hips cannot
+            # move to first order, and IPOPT stopped DARwIn's direct DS start there at v =
+            # 0.0004 m/s)
+            if lean:
+                c.add("initial lean", lean * o["trunk"], 0.0, np.inf)
+            if self.has_torso:  # relaxed as on the path: the product is degenerate at 0
+                c.add("torso-hip coupling", self._coupling(r), -COUPLING_EPS, np.inf)
             knees = [k for k, n in enumerate(self.feet.names) if n.startswith("knee")]
             nominal[knees] = START_KNEE
         nominal = np.clip(nominal, lbx, ubx)
@@ -388,11 +386,11 @@ class StepProblem(BobProblem):
         # the closest posture in x, then (given a y) from it the COM where asked exactly, or
         # else the closest in (x, y): from the joints' zero a penalty on the miss stalled 6 mm
         # short of the human's DS middle at 0.55 m, and 13 cm short of its home COM x
-        out = _static_nlp(r, 1e4 * com[0] ** 2 + f, g, lbg, ubg, lbx, ubx, nominal)
+        out = _static_nlp(r, 1e4 * com[0] ** 2 + f, c, (lbx, ubx), nominal)
         if y is not None:
-            exact = _static_nlp(r, f, g + [com], lbg + [0, 0], ubg + [0, 0], lbx, ubx, out, True)
+            exact = _static_nlp(r, f, c, (lbx, ubx), out, exact=com)
             if exact is None:
-                exact = _static_nlp(r, 1e4 * ca.sumsqr(com) + f, g, lbg, ubg, lbx, ubx, out)
+                exact = _static_nlp(r, 1e4 * ca.sumsqr(com) + f, c, (lbx, ubx), out)
             out = exact
         com = np.array(self.quantities(r=out, rd=np.zeros(nj), rdd=np.zeros(nj),
                                        split=np.zeros(3), push=0.0)["com"]).ravel()  # fmt: skip
@@ -448,13 +446,17 @@ class StepProblem(BobProblem):
 
 
 def _static_nlp(
-    r: ca.SX, f: ca.SX, g: list, lbg: list, ubg: list, lbx: np.ndarray, ubx: np.ndarray,
-    x0: np.ndarray, need: bool = False,
+    r: ca.SX, f: ca.SX, c: Constraints, bounds: tuple[np.ndarray, np.ndarray], x0: np.ndarray,
+    exact: ca.SX | None = None,
 ) -> np.ndarray | None:  # fmt: skip
-    """IPOPT on a static-posture NLP from ``x0``: its solution, or None where it fails and
-    ``need`` says that a failure counts."""
-    solver = ca.nlpsol("step_posture", "ipopt", {"x": r, "f": f, "g": ca.vertcat(*g)}, QUIET)
-    sol = solver(x0=np.clip(x0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    if need and not solver.stats()["success"]:
+    """IPOPT on a static-posture NLP (objective ``f``, rows ``c``, joint ``bounds``) from ``x0``:
+    its solution; with ``exact`` rows held at 0 too, None where IPOPT fails."""
+    g, lbg, ubg = c.stacked(), list(c.lb), list(c.ub)
+    if exact is not None:
+        g = ca.vertcat(g, exact)
+        lbg, ubg = lbg + [0.0] * exact.shape[0], ubg + [0.0] * exact.shape[0]
+    solver = ca.nlpsol("step_posture", "ipopt", {"x": r, "f": f, "g": g}, QUIET)
+    sol = solver(x0=np.clip(x0, *bounds), lbx=bounds[0], ubx=bounds[1], lbg=lbg, ubg=ubg)
+    if exact is not None and not solver.stats()["success"]:
         return None
     return np.array(sol["x"]).ravel()
