@@ -74,6 +74,10 @@ def run(args: argparse.Namespace) -> int:
         f"{result['statuses']}, wall {result['wall_s']:.1f} s",
         f"{'x (m)':>8} " + " ".join(f"{n:>8}" for n in names),
     ]
+    if result["ds_reach_m"] is not None:
+        lo, hi = result["ds_reach_m"]
+        lines.insert(1, f"DS states (both feet flat at the sampled height) only for x in "
+                        f"[{lo:.3f}, {hi:.3f}] m")  # fmt: skip
     for p in result["points"]:
         f = lambda v: f"{v:8.3f}" if isinstance(v, float) else f"{v or '-':>8}"  # noqa: E731
         lines.append(f"{p['x']:8.3f} " + " ".join(f(p.get(n)) for n in names))

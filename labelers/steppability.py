@@ -213,7 +213,8 @@ def chains(cfg: StepConfig) -> list[tuple[str, str, list[list[float]]]]:
     """One job per (boundary, direction): ``(boundary, direction, [forward x, backward x])``,
     on one grid of spacing ``s`` through the home COM x; a chain walks out from the grid point
     nearest its rest posture's COM x: the home COM's, and for ``ds`` the support's middle (the
-    human's DS states at 0.55 m have no posture at the home COM x; docs/stepping.md)."""
+    human's DS states at 0.55 m have no posture at the home COM x; docs/stepping.md), a
+    two-legged DS chain within :func:`ds_reach`."""
     model = load_model(cfg.model)
     x0 = round(float(home_com(model)[0]), 6)
     fl, hl = custom_numeric(model, "foot_fl"), custom_numeric(model, "foot_hl")
@@ -224,9 +225,14 @@ def chains(cfg: StepConfig) -> list[tuple[str, str, list[list[float]]]]:
     for b in cfg.boundaries:
         if cfg.family == catalogue.LIP and b == "sub":
             continue  # unbounded: the closed form (capture.sub)
-        k0 = min(max(round(cfg.step_length / 2 / s), -n_lo), n_hi) if b == "ds" else 0
-        fwd = [round(x0 + k * s, 6) for k in range(k0, n_hi + 1)]
-        bwd = [round(x0 + k * s, 6) for k in range(k0 - 1, -n_lo - 1, -1)]
+        k_lo, k_hi = -n_lo, n_hi
+        if b == "ds" and cfg.family == catalogue.TWO_LEG and cfg.step_length > 0:
+            a, z = ds_reach(cfg)  # no DS state outside it
+            k_lo = max(k_lo, int(np.ceil((a - x0) / s)))
+            k_hi = min(k_hi, int(np.floor((z - x0) / s)))
+        k0 = min(max(round(cfg.step_length / 2 / s), k_lo), k_hi) if b == "ds" else 0
+        fwd = [round(x0 + k * s, 6) for k in range(k0, k_hi + 1)]
+        bwd = [round(x0 + k * s, 6) for k in range(k0 - 1, k_lo - 1, -1)]
         if cfg.max_points is not None:
             fwd, bwd = fwd[: cfg.max_points], bwd[: cfg.max_points]
         for d in BOUNDARIES[b]:
@@ -374,18 +380,20 @@ def cb1_continuation(
 
 
 def cold_start(
-    cfg: StepConfig, tr: Transcription, par: np.ndarray, kind: str, direction: str
-) -> PointResult:
+    cfg: StepConfig, tr: Transcription, par: np.ndarray, kind: str, direction: str,
+    continuation: bool = True,
+) -> PointResult:  # fmt: skip
     """A point's solve with no neighbour to start from: by IPOPT from the transcription's own
     initial guess, except a two-legged model's CB1 point (by its continuation) and DS point
-    (directly, and where that fails by its continuation: the human's DS converges directly at
-    0.55 m, its continuation stalls at a few mm; DARwIn's, by the continuation only before the
-    start postures of 2026-12-25, now directly too; docs/stepping.md)."""
+    (directly, and where that fails and ``continuation`` by its continuation: the human's DS
+    converges directly at 0.55 m, its continuation stalls at a few mm; DARwIn's, by the
+    continuation only before the start postures of 2026-12-25, now directly too;
+    docs/stepping.md)."""
     two_legs = cfg.family == catalogue.TWO_LEG
     if two_legs and kind == "cb1":
         return cb1_continuation(cfg, tr, par, direction)
     res = solve_point(tr, par, direction, None)
-    if res.status == "ok" or not (two_legs and kind == "ds" and cfg.step_length > 0):
+    if res.status == "ok" or not (continuation and two_legs and kind == "ds" and cfg.step_length):
         return res
     return ds_continuation(cfg, tr, par, direction).after(res)
 
@@ -396,14 +404,15 @@ def chain_point(
 ) -> PointResult:  # fmt: skip
     """A chain's point: warm from its neighbour's optimum ``warm``, and by :func:`cold_start`
     where there is none or the warm solve fails (a neighbour's optimum can lead IPOPT astray
-    where its own start does not: DARwIn's SS min 1 cm behind home, docs/stepping.md); the
-    time of every attempt counted."""
+    where its own start does not: DARwIn's SS min 1 cm behind home, docs/stepping.md), without
+    the DS continuation then (the chain's first point had its chance at it, and the human's
+    stalls at a few mm after 1164 s); the time of every attempt counted."""
     if warm is None:
         return cold_start(cfg, tr, par, kind, direction)
     res = solve_point(tr, par, direction, warm)
     if res.status == "ok":
         return res
-    return cold_start(cfg, tr, par, kind, direction).after(res)
+    return cold_start(cfg, tr, par, kind, direction, continuation=False).after(res)
 
 
 def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[dict]:
@@ -422,7 +431,7 @@ def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[
             k = (cfg.model, round(x, 4), round(y, 4), f"{kind}:{direction}")
             if k in done:
                 row, w = done[k]
-                warm = _stored(row, w, tr.lbw.size)
+                warm = _stored(row, w, tr)
                 if i == 0 and j == 0:
                     origin = warm
             else:
@@ -444,14 +453,17 @@ def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[
     return rows
 
 
-def _stored(row: dict, w: list | None, size: int) -> PointResult | None:
-    """A resumed point as a warm start for its neighbours (its stored solution of ``size``
-    values, no multipliers), or None without one."""
-    if row["status"] != "ok" or w is None or len(w) != size:
+def _stored(row: dict, w: list | None, tr: Transcription) -> PointResult | None:
+    """A resumed point as a warm start for its neighbours, or None without one: its stored
+    solution and zero multipliers, so that the neighbour starts with the warm options (without
+    any, IPOPT's cold barrier from it: DARwIn's DS max 1 cm from its stored middle had not
+    converged after 25 min, against 39 iterations, 19 s, with them; docs/stepping.md)."""
+    if row["status"] != "ok" or w is None or len(w) != tr.lbw.size:
         return None
     value = float(row["value"])
+    zero = (np.zeros(tr.lbw.size), np.zeros(tr.lbg.size))
     return PointResult("ok", value, value, 0.0, 0, row["violation"], row["worst_constraint"],
-                       np.asarray(w, dtype=float))  # fmt: skip
+                       np.asarray(w, dtype=float), zero)  # fmt: skip
 
 
 def _with_x(problem, par: np.ndarray, x: float) -> np.ndarray:
@@ -486,6 +498,14 @@ def run_steps(
     if out is not None:
         ds.merge_parts(Path(out), cfg.model, h, STEP_SCHEMA)
     return {**summarize(cfg, rows, time.perf_counter() - t0), "rows": rows}
+
+
+def ds_reach(cfg: StepConfig) -> tuple[float, float]:
+    """m: the COM x extent of a two-legged label set's DS states at its sampled COM height
+    (:meth:`StepProblem.ds_reach`)."""
+    problem = make_problem(cfg, "ds")
+    y = parameters(cfg, problem, 0.0)[1]
+    return problem.ds_reach(y, cfg.step_length)
 
 
 @cache
@@ -598,12 +618,15 @@ def summarize(cfg: StepConfig, rows: list[dict], wall_s: float) -> dict:
                 p[f"{b}_min"], p[f"{b}_max"] = _json_value(lo[k]), _json_value(hi[k])
             points.append(p)
     times = [r["solve_s"] for r in rows]
+    two_leg_ds = cfg.family == catalogue.TWO_LEG and "ds" in cfg.boundaries and cfg.step_length
+    reach = [float(v) for v in ds_reach(cfg)] if two_leg_ds else None
     statuses: dict[str, int] = {}
     for r in rows:
         statuses[r["status"]] = statuses.get(r["status"], 0) + 1
     return {
         "model": cfg.model, "model_hash": model_hash(cfg.model), **cfg.set_options(),
-        "spacing": cfg.grid_spacing(), "points": points, "statuses": statuses,
+        "spacing": cfg.grid_spacing(), "ds_reach_m": reach, "points": points,
+        "statuses": statuses,
         "wall_s": wall_s, "solves": len(rows),
         "median_solve_s": float(np.median(times)) if times else None,
     }  # fmt: skip

@@ -56,6 +56,9 @@ MIN_SWING_TIME = 0.2  # s, cb1 and sub: the swing lasts at least this long
 PIN_TOL = 1e-3  # m, rad: the pinned foot's pose between the knots
 PIN_SLACK = 10.0  # cb1: the touch-down pins' bounds (m, rad) before the touch-down
 REST_DROP = 0.01  # m, the sampled COM height: the reference posture's lowered by 1 cm
+# the DS reach's NLPs start from this many postures, COM x across the support (the human's rear
+# end at 0.55 m from 5, 9, 17, 33: 0.166, 0.131, 0.126, 0.126 m)
+REACH_STARTS = 17
 START_KNEE = 0.25  # rad, the knees' flexion the guesses' start postures keep near (the standing's)
 # m, every non-foot geom above the floor at the knots and interior points: at 1 mm the human's
 # hands, brought down to the floor by the forward SS end, dipped 2 mm between them
@@ -411,6 +414,37 @@ class StepProblem(BobProblem):
         if not solver.stats()["success"]:
             raise RuntimeError(f"the largest step's NLP failed: {solver.stats()['return_status']}")
         return -float(sol["f"])
+
+    def ds_reach(self, y: float, step_length: float) -> tuple[float, float]:
+        """m: the COM x extent of the double-support states at COM height ``y``: the least and
+        the greatest COM x of a posture with both feet flat ``step_length`` apart, within the
+        joint ranges and the torso-hip coupling (the rules on a posture alone), by IPOPT from
+        postures across the support. No DS state, whatever its velocity, lies outside it (the
+        human at 0.55 m: 0.126 .. 0.496 m; docs/stepping.md)."""
+        r, o, rel, (lbx, ubx) = self._static(margin=0.0)
+        c = Constraints()
+        c.add("other ankle", rel - ca.DM((step_length, 0.0)), 0.0, 0.0)
+        c.add("other foot flat", o["pin"][2], 0.0, 0.0)
+        c.add("com height", o["com"][2] - y, 0.0, 0.0)
+        if self.has_torso:
+            c.add("torso-hip coupling", self._coupling(r), -COUPLING_EPS, np.inf)
+        g = c.stacked()
+        heel, toe = self.feet.stance_sole
+        starts = [self.posture(x, None, (0.0, 0.0), step_length, on_ground=True)[0]
+                  for x in np.linspace(heel, toe + step_length, REACH_STARTS)]  # fmt: skip
+        ends = []
+        for sign in (-1.0, 1.0):
+            solver = ca.nlpsol("ds_reach", "ipopt", {"x": r, "f": -sign * o["com"][0], "g": g},
+                               QUIET)  # fmt: skip
+            found = []
+            for r0 in starts:
+                sol = solver(x0=np.clip(r0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=c.lb, ubg=c.ub)
+                if solver.stats()["success"]:
+                    found.append(-sign * float(sol["f"]))
+            if not found:
+                raise RuntimeError(f"no DS posture at COM height {y:.4f} m, step {step_length} m")
+            ends.append(sign * max(sign * v for v in found))
+        return ends[0], ends[1]
 
     def guess(
         self, x: float, y: float, times: np.ndarray, par: np.ndarray | None = None

@@ -150,14 +150,18 @@ def test_an_optimum_that_fails_the_recheck_is_polished_inwards(
 def test_a_resumed_label_set_warm_starts_from_the_stored_points(tmp_path, monkeypatch) -> None:
     """A resumed chain's next points start from the stored neighbours' solutions (a resumed
     two-legged DS chain would otherwise run the cold continuation again), the backward leg from
-    the stored home point."""
+    the stored home point, with zero multipliers (IPOPT's warm options: from the cold barrier
+    DARwIn's DS neighbour had not converged after 25 min, docs/stepping.md)."""
     out = tmp_path / "lip.steps.parquet"
     cfg = dict(min_swing_time=T_MIN, spacing=0.05, boundaries=("ss",))
     st.run_steps(st.StepConfig("lip", SL, max_points=1, **cfg), out=out)
     seen = []
     solve = st.solve_point
 
+    sizes = {}
+
     def recording(tr, par, direction, warm):
+        sizes.update(w=tr.lbw.size, g=tr.lbg.size)
         seen.append((round(float(par[0]), 4), direction, warm))
         return solve(tr, par, direction, warm)
 
@@ -167,7 +171,9 @@ def test_a_resumed_label_set_warm_starts_from_the_stored_points(tmp_path, monkey
     assert len(seen) == 4  # two new points per direction, none solved again
     stored = {(round(r["x"], 4), r["direction"]): r["value"] for r in summary["rows"]}
     for x, direction, warm in seen:
-        assert warm is not None and warm.multipliers is None, (x, direction)
+        assert warm is not None and warm.iterations == 0, (x, direction)  # a stored point
+        assert [m.size for m in warm.multipliers] == [sizes["w"], sizes["g"]]
+        assert not any(m.any() for m in warm.multipliers), (x, direction)
         neighbour = min((k for k in stored if k[1] == direction and k[0] != x),
                         key=lambda k: abs(k[0] - x))  # fmt: skip
         assert warm.value == pytest.approx(stored[neighbour]), (x, direction)

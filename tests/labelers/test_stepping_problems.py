@@ -114,6 +114,32 @@ def test_a_ds_chain_walks_out_from_the_support_s_middle_without_the_lean_rule() 
     assert r[ds.feet.index("torso")] * r[ds.feet.index("hip_r")] >= -1e-3
 
 
+def test_ds_chains_stay_within_the_ds_reach_which_locking_the_arms_shrinks() -> None:
+    """No DS state lies outside the COM x extent of the postures with both feet flat at the
+    sampled height (the joint ranges, the torso-hip coupling): the chains stop there, and
+    beyond it (1 cm) no start posture is found, within it (1 cm) one is. Locked arms cannot
+    carry the COM as far either way (the paper: they shrink the DS region in x)."""
+    for model, step in (("human_step", 0.55), ("darwin", 0.057)):
+        cfg = st.StepConfig(model, step, boundaries=("ds",))
+        lo, hi = st.ds_reach(cfg)
+        s = cfg.grid_spacing()
+        problem = st.make_problem(cfg, "ds")
+        y = st.parameters(cfg, problem, 0.0)[1]
+        for _, _, (fwd, bwd) in st.chains(cfg):
+            assert lo <= min(bwd) < lo + s and hi - s < max(fwd) <= hi, model
+        # the start posture's NLP misses the human's rear end: 14 mm short 1 cm inside it
+        ends = [hi] if model == "human_step" else [lo, hi]
+        for end in ends:
+            inward = 0.01 if end == lo else -0.01
+            assert problem.posture(end + inward, y, (0.0, 0.0), step, lean=0.0)[1] < 1e-6
+            assert problem.posture(end - inward, y, (0.0, 0.0), step, lean=0.0)[1] > 1e-3
+        lo_l, hi_l = st.ds_reach(st.StepConfig(model, step, boundaries=("ds",), arms="locked"))
+        assert lo < lo_l and hi_l < hi, model
+        assert st.summarize(cfg, [], 0.0)["ds_reach_m"] == [lo, hi]  # bobgym steps --json
+    ss_only = st.StepConfig("darwin", 0.057, boundaries=("ss",))
+    assert st.summarize(ss_only, [], 0.0)["ds_reach_m"] is None
+
+
 def test_bad_problem_options_are_refused() -> None:
     model = load_model("human_step")
     with pytest.raises(ValueError, match="unknown stepping problem"):
@@ -261,7 +287,8 @@ def test_a_cold_two_legged_cb1_point_starts_with_the_shortest_swing(monkeypatch)
 def test_a_point_whose_warm_solve_fails_is_solved_cold(monkeypatch) -> None:
     """Measured: DARwIn's SS min 1 cm behind home, warm from home, ends ``infeasible`` (175
     iterations) where a cold start converges (-0.419 m/s, 86). A failed warm solve is tried
-    again cold, both attempts' time counted; a failed cold one is not tried again."""
+    again cold, both attempts' time counted; a failed cold one is not tried again (a DS point's
+    cold retry is its direct start alone: the chain's first point had the continuation)."""
     from bobgym.labelers.ocp.transcription import PointResult
 
     calls, cold_fails = [], []
@@ -283,6 +310,11 @@ def test_a_point_whose_warm_solve_fails_is_solved_cold(monkeypatch) -> None:
     cold_fails.append(True)
     rows = st.run_chain(cfg, None, {}, ("ss", "min", [[0.0, -0.01]]))
     assert calls == [(0.0, True), (-0.01, False), (-0.01, True)]
+    assert rows[1]["status"] == "infeasible" and rows[1]["solve_s"] == 6.0
+    calls.clear()  # a DS point too, cold directly: no continuation after a warm start
+    ds = st.StepConfig("darwin", 0.057, boundaries=("ds",))
+    rows = st.run_chain(ds, None, {}, ("ds", "min", [[0.0, 0.01]]))
+    assert calls == [(0.0, True), (0.01, False), (0.01, True)]
     assert rows[1]["status"] == "infeasible" and rows[1]["solve_s"] == 6.0
 
 
