@@ -226,8 +226,9 @@ def chains(cfg: StepConfig) -> list[tuple[str, str, list[list[float]]]]:
         if cfg.family == catalogue.LIP and b == "sub":
             continue  # unbounded: the closed form (capture.sub)
         k_lo, k_hi = -n_lo, n_hi
-        if b == "ds" and cfg.family == catalogue.TWO_LEG and cfg.step_length > 0:
-            a, z = ds_reach(cfg)  # no DS state outside it
+        reach = ds_reach(cfg) if b == "ds" else None
+        if reach is not None:  # no DS state outside it
+            a, z = reach
             k_lo = max(k_lo, int(np.ceil((a - x0) / s)))
             k_hi = min(k_hi, int(np.floor((z - x0) / s)))
         k0 = min(max(round(cfg.step_length / 2 / s), k_lo), k_hi) if b == "ds" else 0
@@ -500,12 +501,22 @@ def run_steps(
     return {**summarize(cfg, rows, time.perf_counter() - t0), "rows": rows}
 
 
-def ds_reach(cfg: StepConfig) -> tuple[float, float]:
+def ds_reach(cfg: StepConfig) -> tuple[float, float] | None:
     """m: the COM x extent of a two-legged label set's DS states at its sampled COM height
-    (:meth:`StepProblem.ds_reach`)."""
-    problem = make_problem(cfg, "ds")
-    y = parameters(cfg, problem, 0.0)[1]
-    return problem.ds_reach(y, cfg.step_length)
+    (:meth:`StepProblem.ds_reach`); None for a set with no such bound (the LIP, feet side by
+    side)."""
+    if cfg.family != catalogue.TWO_LEG or not cfg.step_length:
+        return None
+    return _ds_reach(cfg.model, float(cfg.step_length), cfg.stance, cfg.arms)
+
+
+@cache
+def _ds_reach(model: str, step_length: float, stance: str, arms: str) -> tuple[float, float]:
+    """Cached (the chains and the summary ask for it): the static postures' rows depend on the
+    model, the step, the stance leg and the locked arms alone."""
+    problem = make_problem(StepConfig(model, step_length, stance=stance, arms=arms), "ds")
+    y = problem.parameters(0.0, (0.0, 0.0), step_length)[1]
+    return problem.ds_reach(y, step_length)
 
 
 @cache
@@ -618,15 +629,14 @@ def summarize(cfg: StepConfig, rows: list[dict], wall_s: float) -> dict:
                 p[f"{b}_min"], p[f"{b}_max"] = _json_value(lo[k]), _json_value(hi[k])
             points.append(p)
     times = [r["solve_s"] for r in rows]
-    two_leg_ds = cfg.family == catalogue.TWO_LEG and "ds" in cfg.boundaries and cfg.step_length
-    reach = [float(v) for v in ds_reach(cfg)] if two_leg_ds else None
+    reach = ds_reach(cfg) if "ds" in cfg.boundaries else None
     statuses: dict[str, int] = {}
     for r in rows:
         statuses[r["status"]] = statuses.get(r["status"], 0) + 1
     return {
         "model": cfg.model, "model_hash": model_hash(cfg.model), **cfg.set_options(),
-        "spacing": cfg.grid_spacing(), "ds_reach_m": reach, "points": points,
-        "statuses": statuses,
+        "spacing": cfg.grid_spacing(), "points": points, "statuses": statuses,
+        "ds_reach_m": None if reach is None else [float(v) for v in reach],
         "wall_s": wall_s, "solves": len(rows),
         "median_solve_s": float(np.median(times)) if times else None,
     }  # fmt: skip

@@ -355,6 +355,22 @@ class StepProblem(BobProblem):
             lbx[self.index(name)] = ubx[self.index(name)] = 0.0
         return r, o, o["ankle_w"][[0, 2]] - ca.DM(self.ankle0), (lbx, ubx)
 
+    def _posture_rows(
+        self, r: ca.SX, o: dict, rel: ca.SX, target: tuple[float, float], on_ground: bool,
+        coupling: bool,
+    ) -> Constraints:  # fmt: skip
+        """A static posture's rows (:meth:`_static`'s ``r, o, rel``): the other ankle at
+        ``target``, its foot flat where ``on_ground``, and with ``coupling`` the torso-hip
+        coupling where there is a torso (relaxed as on the path: the product is degenerate at
+        0)."""
+        c = Constraints()
+        c.add("other ankle", rel - ca.DM(target), 0.0, 0.0)
+        if on_ground:
+            c.add("other foot flat", o["pin"][2], 0.0, 0.0)
+        if coupling and self.has_torso:
+            c.add("torso-hip coupling", self._coupling(r), -COUPLING_EPS, np.inf)
+        return c
+
     def posture(
         self, x: float, y: float | None, swing: tuple[float, float], step_length: float,
         on_ground: bool | None = None, lean: float | None = None,
@@ -368,10 +384,7 @@ class StepProblem(BobProblem):
         on_ground = self.kind == "ds" if on_ground is None else on_ground
         r, o, rel, (lbx, ubx) = self._static(margin=1e-3)
         target = (step_length, 0.0) if on_ground else swing
-        c = Constraints()
-        c.add("other ankle", rel - ca.DM(target), 0.0, 0.0)
-        if on_ground:
-            c.add("other foot flat", o["pin"][2], 0.0, 0.0)
+        c = self._posture_rows(r, o, rel, target, on_ground, coupling=lean is not None)
         nominal = np.zeros(nj)
         if lean is not None:  # a start posture: the initial rules, and the knees bent where
             # they can (with both straight a DS posture is a rigid triangle, its hips cannot
@@ -379,8 +392,6 @@ class StepProblem(BobProblem):
             # 0.0004 m/s)
             if lean:
                 c.add("initial lean", lean * o["trunk"], 0.0, np.inf)
-            if self.has_torso:  # relaxed as on the path: the product is degenerate at 0
-                c.add("torso-hip coupling", self._coupling(r), -COUPLING_EPS, np.inf)
             knees = [k for k, n in enumerate(self.feet.names) if n.startswith("knee")]
             nominal[knees] = START_KNEE
         nominal = np.clip(nominal, lbx, ubx)
@@ -422,12 +433,8 @@ class StepProblem(BobProblem):
         postures across the support. No DS state, whatever its velocity, lies outside it (the
         human at 0.55 m: 0.126 .. 0.496 m; docs/stepping.md)."""
         r, o, rel, (lbx, ubx) = self._static(margin=0.0)
-        c = Constraints()
-        c.add("other ankle", rel - ca.DM((step_length, 0.0)), 0.0, 0.0)
-        c.add("other foot flat", o["pin"][2], 0.0, 0.0)
+        c = self._posture_rows(r, o, rel, (step_length, 0.0), on_ground=True, coupling=True)
         c.add("com height", o["com"][2] - y, 0.0, 0.0)
-        if self.has_torso:
-            c.add("torso-hip coupling", self._coupling(r), -COUPLING_EPS, np.inf)
         g = c.stacked()
         heel, toe = self.feet.stance_sole
         starts = [self.posture(x, None, (0.0, 0.0), step_length, on_ground=True)[0]
