@@ -7,6 +7,10 @@ the closed form).
 
     python benchmarks/step_speed.py [--model darwin] [--step-length 0.06] [--swing 0,0.01]
                                     [--workers 2] [--spacing S] [--max-points N]
+                                    [--max-solve-s S]
+
+``--max-solve-s`` caps each solve's CPU time (a spent one leaves its point unlabeled,
+``max_time``): the statuses say how many points a budget costs.
 """
 
 from __future__ import annotations
@@ -25,16 +29,18 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--spacing", type=float, default=None)
     ap.add_argument("--max-points", type=int, default=None)
+    ap.add_argument("--max-solve-s", type=float, default=None)
     args = ap.parse_args()
     swing = tuple(float(v) for v in args.swing.split(","))
     peer = run_steps(StepConfig("lip", 0.4, max_points=args.max_points), workers=args.workers)
     cfg = StepConfig(args.model, args.step_length, swing=swing, spacing=args.spacing,
-                     max_points=args.max_points)  # fmt: skip
+                     max_points=args.max_points, max_solve_s=args.max_solve_s)  # fmt: skip
     res = run_steps(cfg, workers=args.workers)
     report = {
         "model": args.model,
         "step_length": args.step_length,
         "swing": swing,
+        "max_solve_s": args.max_solve_s,
         "wall_s": res["wall_s"],
         "solves": res["solves"],
         "statuses": res["statuses"],

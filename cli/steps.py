@@ -40,6 +40,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--label", type=_pair, action="append", default=[],
                    help="label the single-support COM state 'x,xdot' (repeatable)")  # fmt: skip
     p.add_argument("--workers", type=int, default=1, help="solver processes")
+    p.add_argument("--max-solve-s", type=float, default=None,
+                   help="CPU-time budget per solve, s (spent: max_time, no label)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -57,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = st.StepConfig(
         model=args.model, step_length=args.step_length, swing=args.swing, stance=args.stance,
         arms=args.arms, spacing=args.spacing, max_points=args.max_points,
+        max_solve_s=args.max_solve_s,
         boundaries=tuple(b for b in args.boundaries.split(",") if b), **extra,
     )  # fmt: skip
     check_workers(args.workers)

@@ -27,6 +27,7 @@ import numpy as np
 
 from bobgym import catalogue
 from bobgym.labelers.bob import bob_model, transcription_options
+from bobgym.labelers.ocp import ipopt_options
 from bobgym.labelers.ocp.from_state import UPRIGHT_MARGIN, StateProblem, check_trunk_pitch
 from bobgym.labelers.ocp.lip_problem import LipProblem
 from bobgym.labelers.ocp.transcription import (
@@ -163,9 +164,9 @@ class StateLabeler:
             )
         self.profile = getattr(self.base, "profile", contact_profile(profile))
         self.options = {**transcription_options(model), **STATE_TRANSCRIPTION.get(self.family, {})}
-        if check_solve_budget(max_solve_s) is not None:
-            ipopt = {**self.options.get("ipopt", {}), "ipopt.max_cpu_time": float(max_solve_s)}
-            self.options["ipopt"] = ipopt
+        budget = ipopt_options.cpu_budget(max_solve_s)
+        if budget:
+            self.options["ipopt"] = {**self.options.get("ipopt", {}), **budget}
         self._transcriptions: dict[tuple[str, float], Transcription] = {}
 
     # ------------------------------------------------------------------ states
@@ -404,10 +405,3 @@ class StateLabeler:
         """An optimum ``res`` that failed the re-check, polished (POLISH): a recovery with the
         scale and force fixed a little inside it, smoothness alone, warm from it."""
         return self._solve(tr, r0, rd0, 0.0, scale, force, res.w).after(res)
-
-
-def check_solve_budget(max_solve_s: float | None) -> float | None:
-    """``max_solve_s`` (None: no budget), or a one-line ValueError unless it is > 0 s."""
-    if max_solve_s is not None and not max_solve_s > 0:
-        raise ValueError(f"max_solve_s must be > 0 s, got {max_solve_s}")
-    return max_solve_s

@@ -36,6 +36,7 @@ from bobgym import catalogue
 from bobgym.labelers import dataset as ds
 from bobgym.labelers.analysis.capture import sub as lip_sub
 from bobgym.labelers.analysis.lip import lip_params_from_model
+from bobgym.labelers.ocp import ipopt_options
 from bobgym.labelers.ocp.from_state import check_trunk_pitch
 from bobgym.labelers.ocp.lip_step import LipStepProblem
 from bobgym.labelers.ocp.stepping import MIN_SWING_TIME, SPLIT, TOUCHDOWN, StepProblem
@@ -50,6 +51,8 @@ LABELS = ("balanced", "steppable", "falling", "unknown")
 ARMS = ("free", "locked")
 ARM_JOINTS = ("shoulder", "elbow", "wrist")
 STEP_FAMILIES = (catalogue.TWO_LEG, catalogue.LIP)
+#: the label sets measured for docs/stepping.md, shipped for the report (steps/README.md)
+SHIPPED = Path(__file__).resolve().parent / "steps"
 #: transcription per model family (normalised time; see docs/ground_truth.md)
 TRANSCRIPTION = {
     catalogue.LIP: {"n_intervals": 200, "interior_points": 2, "mesh_power": 1.5, "expand": True},
@@ -72,6 +75,8 @@ TRANSCRIPTION = {
 DS_FIRST_RUNG = 1 / 32  # DARwIn: 4.9 mm, then 9.8, 19.6, 39.1 mm and the step
 #: a failed rung of the continuation is tried again halfway from the last one this many times
 DS_HALVINGS = 2
+#: a solve that spends its CPU budget (``StepConfig.max_solve_s``) ends its point: no retry
+SPENT = "max_time"
 #: s: a two-legged CB1 chain's first point is solved cold with this shortest swing first, then
 #: with the label set's, warm from it (:func:`cb1_continuation`; DARwIn: docs/stepping.md)
 CB1_FIRST_SWING = 0.15
@@ -128,6 +133,7 @@ class StepConfig:
     n_intervals: int | None = None
     torque_model: str | None = None  # None: the model's own (models.strength)
     trunk_pitch: float | None = None  # rad: the upright-trunk variant (None: no bound)
+    max_solve_s: float | None = None  # IPOPT's CPU budget per solve (None: none): SPENT
     extra: dict = field(default_factory=dict)  # more problem keywords (tests)
 
     def __post_init__(self) -> None:
@@ -150,6 +156,7 @@ class StepConfig:
         if self.spacing is not None and not self.spacing > 0:
             raise ValueError(f"spacing must be > 0, got {self.spacing}")
         check_trunk_pitch(self.trunk_pitch, family == catalogue.TWO_LEG)
+        ipopt_options.cpu_budget(self.max_solve_s)
 
     @property
     def family(self) -> str:
@@ -159,6 +166,9 @@ class StepConfig:
         out = dict(TRANSCRIPTION[self.family])
         if self.n_intervals is not None:
             out["n_intervals"] = self.n_intervals
+        budget = ipopt_options.cpu_budget(self.max_solve_s)
+        if budget:
+            out["ipopt"] = {**out.get("ipopt", {}), **budget}
         return out
 
     def grid_spacing(self) -> float:
@@ -266,7 +276,8 @@ def solve_point(tr: Transcription, par: np.ndarray, direction: str, warm) -> Poi
     options and no multipliers (a fresh barrier at a small mu: the human's cold DS ends at
     0.55 m, each 500 iterations short, converge in 87 and 121 more; docs/stepping.md); a failed
     warm start other than by local infeasibility is retried with the monotone barrier, and an
-    optimum that fails the re-check is polished (:func:`polish`)."""
+    optimum that fails the re-check is polished (:func:`polish`); a solve that spends its CPU
+    budget ends the point (SPENT)."""
     problem = tr.problem
     nz = 3 * problem.nv
     free = (np.full(nz, -np.inf), np.full(nz, np.inf))
@@ -279,7 +290,7 @@ def solve_point(tr: Transcription, par: np.ndarray, direction: str, warm) -> Poi
             res = tr.solve_state(par, sign, free, res.w, fresh).after(res)
     else:
         res = tr.solve_state(par, sign, free, warm.w, warm.multipliers)
-        if res.status not in ("ok", "infeasible") and warm.multipliers is not None:
+        if res.status not in ("ok", "infeasible", SPENT) and warm.multipliers is not None:
             # (without multipliers a retry would be the same solve again)
             retry = tr.solve_state(par, sign, free, warm.w, warm.multipliers, monotone=True)
             res = retry.after(res)
@@ -333,9 +344,10 @@ def ds_continuation(
     """A cold start of the two-legged DS problem at ``par``: the tied problem with the feet side
     by side (which converges cold), then the untied one at each :func:`ladder` step length (each
     at its own reference height, the last at ``par``), warm from the last that converged; a rung
-    that fails is tried again halfway from there, up to DS_HALVINGS times in a row, then ends it
-    with its status (the time of every solve counted). Along the ladder the COM keeps its offset
-    from the support's middle (at ``par``'s x and step length)."""
+    that fails is tried again halfway from there, up to DS_HALVINGS times in a row (one that
+    spent its CPU budget not), then ends it with its status (the time of every solve counted).
+    Along the ladder the COM keeps its offset from the support's middle (at ``par``'s x and
+    step length)."""
     x = float(par[0]) - cfg.step_length / 2  # the COM x of step 0
 
     def at(sl: float) -> float:
@@ -355,7 +367,7 @@ def ds_continuation(
         spent_s, iterations = spent_s + trial.solve_s, iterations + trial.iterations
         if trial.status == "ok":
             res, last, k, halvings = trial, sl, k + 1, 0
-        elif halvings < DS_HALVINGS:
+        elif halvings < DS_HALVINGS and trial.status != SPENT:
             rungs.insert(k, (last + sl) / 2)
             halvings += 1
         else:
@@ -394,7 +406,8 @@ def cold_start(
     if two_legs and kind == "cb1":
         return cb1_continuation(cfg, tr, par, direction)
     res = solve_point(tr, par, direction, None)
-    if res.status == "ok" or not (continuation and two_legs and kind == "ds" and cfg.step_length):
+    ladder_next = continuation and two_legs and kind == "ds" and cfg.step_length
+    if res.status in ("ok", SPENT) or not ladder_next:
         return res
     return ds_continuation(cfg, tr, par, direction).after(res)
 
@@ -407,51 +420,92 @@ def chain_point(
     where there is none or the warm solve fails (a neighbour's optimum can lead IPOPT astray
     where its own start does not: DARwIn's SS min 1 cm behind home, docs/stepping.md), without
     the DS continuation then (the chain's first point had its chance at it, and the human's
-    stalls at a few mm after 1164 s); the time of every attempt counted."""
+    stalls at a few mm after 1164 s); the time of every attempt counted. A solve that spends
+    its CPU budget ends the point ``max_time`` (SPENT: no label; a resumed set keeps it)."""
     if warm is None:
         return cold_start(cfg, tr, par, kind, direction)
     res = solve_point(tr, par, direction, warm)
-    if res.status == "ok":
+    if res.status in ("ok", SPENT):
         return res
     return cold_start(cfg, tr, par, kind, direction, continuation=False).after(res)
 
 
 def run_chain(cfg: StepConfig, out: str | None, done: dict, job: tuple) -> list[dict]:
-    """One (boundary, direction) job in this process; each finished point a part file."""
+    """One (boundary, direction) job in this process; each finished point a part file. A point
+    of this run that failed next to a converged one it was not started from (the chain's cold
+    first point, once its legs have converged around it) is solved once more, warm from that
+    neighbour (:func:`refill`)."""
     kind, direction, legs = job
     problem = make_problem(cfg, kind)
     tr = transcription(cfg, problem)
     base = parameters(cfg, problem, legs[0][0])  # the sampled COM height y is the label set's
     y = base[1]
-    rows: list[dict] = []
+
+    def write(x: float, row: dict, res: PointResult) -> None:
+        if out is not None:
+            traj = {"model": cfg.model, "x": float(x), "y": float(y),
+                    "direction": f"{kind}:{direction}", "nv": problem.nv,
+                    "w": res.w.tolist()}  # fmt: skip
+            ds.write_part(Path(out), row, traj, STEP_SCHEMA)
+
+    rows: dict[float, dict] = {}
+    converged: dict[float, PointResult] = {}  # x: a warm start for the neighbours
+    started: dict[float, float | None] = {}  # x of this run's point: the x it was warm from
     origin = None
     for i, xs in enumerate(legs):
         warm, misses = (origin if i else None), 0
         for j, x in enumerate(xs):
-            par = _with_x(problem, base, x)
             k = (cfg.model, round(x, 4), round(y, 4), f"{kind}:{direction}")
             if k in done:
                 row, w = done[k]
-                warm = _stored(row, w, tr)
+                res = _stored(row, w, tr)
+            else:
+                started[x] = None if warm is None else warm[0]
+                res = chain_point(cfg, tr, _with_x(problem, base, x), kind, direction,
+                                  None if warm is None else warm[1])  # fmt: skip
+                row = _row(cfg, kind, x, y, direction, res, tr)
+                write(x, row, res)
+                if res.status != "ok":
+                    res = None
+            if res is not None:
+                converged[x], warm = res, (x, res)
                 if i == 0 and j == 0:
                     origin = warm
-            else:
-                res = chain_point(cfg, tr, par, kind, direction, warm)
-                row = _row(cfg, kind, x, y, direction, res, tr)
-                if out is not None:
-                    traj = {"model": cfg.model, "x": float(x), "y": float(y),
-                            "direction": f"{kind}:{direction}", "nv": problem.nv,
-                            "w": res.w.tolist()}  # fmt: skip
-                    ds.write_part(Path(out), row, traj, STEP_SCHEMA)
-                if res.status == "ok":
-                    warm = res
-                    if i == 0 and j == 0:
-                        origin = res
-            rows.append(row)
+            rows[x] = row
             misses = 0 if row["status"] == "ok" else misses + 1
             if misses >= cfg.stop_after:
                 break
-    return rows
+    for x, res in refill(tr, base, direction, rows, converged, started):
+        rows[x] = _row(cfg, kind, x, y, direction, res, tr)
+        write(x, rows[x], res)
+    return [rows[x] for leg in legs for x in leg if x in rows]
+
+
+def refill(
+    tr: Transcription, base: np.ndarray, direction: str, rows: dict, converged: dict,
+    started: dict,
+) -> list[tuple[float, PointResult]]:  # fmt: skip
+    """The failed points of this run (``started``: x to the x it was warm from, None if cold;
+    not those that spent their budget) solved once more, warm from a converged neighbour on the
+    grid that they were not started from: ``(x, result)`` of those that converge now (their
+    time and iterations include the failed attempts'). Measured: DARwIn's SUB at the home COM, the
+    chain's cold first point, failed the re-check after its polish (the shoulder's speed 1.01
+    tolerances over, 683 iterations); warm from the point 1 cm behind it converges to 1.174 m/s
+    (64 iterations, 16 s; docs/stepping.md)."""
+    xs = sorted(rows)
+    out = []
+    for a, x in enumerate(xs):
+        if x not in started or rows[x]["status"] in ("ok", SPENT):
+            continue
+        near = [n for n in xs[max(a - 1, 0) : a + 2] if n in converged and n != started[x]]
+        for n in near:
+            res = solve_point(tr, _with_x(tr.problem, base, x), direction, converged[n])
+            if res.status == "ok":
+                res.solve_s += rows[x]["solve_s"]
+                res.iterations += rows[x]["iterations"]
+                out.append((x, res))
+                break
+    return out
 
 
 def _stored(row: dict, w: list | None, tr: Transcription) -> PointResult | None:
@@ -680,39 +734,66 @@ def region_numbers(regions: StepRegions, home: float) -> dict[str, dict]:
     return out
 
 
+def combine(model: str, paths: list[Path], out: Path) -> Path:
+    """The rows of a model's stored label sets (each of some boundaries, all at one step length
+    and arms; their part files too) as one file, for the report (:data:`SHIPPED`); a one-line
+    ValueError for a set of another model, step length or arms, or two rows of one point."""
+    rows: dict[tuple, dict] = {}
+    for p in map(Path, paths):
+        stored, _ = ds.read_all(p, model, model_hash(model), STEP_SCHEMA)
+        if not stored:
+            raise ValueError(f"{p}: no label set there")
+        for r in stored:
+            first = next(iter(rows.values()), r)
+            for k in ("step_length", "arms"):
+                if r[k] != first[k]:
+                    raise ValueError(f"{p}: {k} {r[k]!r}, the other sets' {first[k]!r}")
+            if ds.key(r) in rows:
+                raise ValueError(f"{p}: a second row of {ds.key(r)}")
+            rows[ds.key(r)] = r
+    ds.atomic_write(pa.Table.from_pylist(list(rows.values()), schema=STEP_SCHEMA), Path(out))
+    return Path(out)
+
+
 def report_section(out: Path, directory: Path = Path("runs")) -> str:
-    """Markdown of the stepping label sets found in ``directory`` (``<model>.steps.parquet`` and
-    ``<model>.locked.steps.parquet``), their figures written to ``out``; empty if there are none
-    (the report does not compute them: ``bobgym steps`` does)."""
+    """Markdown of the stepping label sets (``<model>.steps.parquet`` and
+    ``<model>.locked.steps.parquet``) in ``directory``, else the shipped ones (:data:`SHIPPED`),
+    their figures written to ``out``; empty if there are none (the report does not compute
+    them: ``bobgym steps`` does)."""
     lines = []
     for model in stepping_models():
         for tag in ("", ".locked"):
-            path = Path(directory) / f"{model}{tag}.steps.parquet"
-            if not path.exists():
+            name = f"{model}{tag}.steps.parquet"
+            path = next((p for p in (Path(directory) / name, SHIPPED / name) if p.exists()), None)
+            if path is None:
                 continue
-            reg = load_steps(path, model)
+            rows = ds.load_dataset(path, model, model_hash(model), STEP_SCHEMA).to_pylist()
+            reg = regions(rows)
             figure = f"steps_{model}{tag.replace('.', '_')}.png"
             plot(reg, Path(out) / figure)
             home = float(home_com(load_model(model))[0])
             o = reg.options
+            where = " (the shipped sets, bobgym/labelers/steps)" if path.parent == SHIPPED else ""
             lines += [
-                f"### {model}: step length {o['step_length']} m, swing ankle ({o['swing_dx']}, "
-                f"{o['swing_dz']}) m, arms {o['arms']}",
+                f"### {model}: step length {o['step_length']} m, arms {o['arms']}{where}",
                 "",
                 f"![regions]({figure})",
                 "",
-                "| boundary | x extent (m) | v_min at home (m/s) | v_max at home (m/s) |",
-                "|---|---|---|---|",
+                "| boundary | swing ankle (m) | x extent (m) | v_min at home (m/s) | "
+                "v_max at home (m/s) |",
+                "|---|---|---|---|---|",
             ]
             for b, n in region_numbers(reg, home).items():
+                r = next((r for r in rows if r["boundary"] == b), rows[0])  # cb1's v_min: ss
                 lines.append(
-                    f"| {b} | {n['x_extent'][0]:.3f} .. {n['x_extent'][1]:.3f} | "
-                    f"{n['v_min_home']:.3f} | {n['v_max_home']:.3f} |"
+                    f"| {b} | ({r['swing_dx']}, {r['swing_dz']}) | {n['x_extent'][0]:.3f} .. "
+                    f"{n['x_extent'][1]:.3f} | {n['v_min_home']:.3f} | {n['v_max_home']:.3f} |"
                 )
             lines.append("")
     if not lines:
         return ""
     head = ["## Stepping regions (`bobgym steps`)", "", "Balanced (SS BSB), steppable (up to "
-            "CB1) and falling COM states of the stepping models' label sets in `runs/`; SUB: "
-            "the paper's steppable boundary (docs/stepping.md).", ""]  # fmt: skip
+            "CB1) and falling COM states of the stepping models' label sets; SUB: the paper's "
+            "steppable boundary (docs/stepping.md). Velocities at the grid point nearest the "
+            "home COM x (nan: no value there).", ""]  # fmt: skip
     return "\n".join(head + lines)

@@ -39,6 +39,7 @@ def test_demo_renders_frames(tmp_path, capsys):
         (["steps", "--model", "lip", "--step-length", "0.3", "--trunk-pitch", "30"], "no trunk"),
         (["steps", "--model", "darwin", "--step-length", "0.05", "--trunk-pitch", "0"], "(0, pi]"),
         (["steps", "--model", "human_step", "--step-length", "0.74"], "both feet flat (0.6216 m"),
+        (["steps", "--model", "darwin", "--step-length", "0.05", "--max-solve-s", "-1"], "> 0 s"),
     ],
 )
 def test_user_errors_exit_2_with_one_line(args, message):

@@ -65,9 +65,9 @@ class RunConfig:
         if self.active < 0 or self.active_episodes < 1:
             raise ValueError(f"active needs k >= 0 states from >= 1 episodes, got "
                              f"{self.active} from {self.active_episodes}")  # fmt: skip
-        from bobgym.labelers.state import check_solve_budget
+        from bobgym.labelers.ocp.ipopt_options import cpu_budget
 
-        check_solve_budget(self.max_solve_s)  # before any stage runs
+        cpu_budget(self.max_solve_s)  # refused before any stage runs
 
     @property
     def work_dir(self) -> Path:

@@ -37,6 +37,16 @@ def base(max_iter: int, tol: float, expand: bool, extra: dict | None = None) -> 
     }
 
 
+def cpu_budget(max_solve_s: float | None) -> dict:
+    """IPOPT's CPU-time budget per solve as options (none for None; a solve that spends it
+    returns ``Maximum_CpuTime_Exceeded``), or a one-line ValueError unless it is > 0 s."""
+    if max_solve_s is None:
+        return {}
+    if not max_solve_s > 0:
+        raise ValueError(f"max_solve_s must be > 0 s, got {max_solve_s}")
+    return {"ipopt.max_cpu_time": float(max_solve_s)}
+
+
 def warm(options: dict, kind: str) -> dict:
     """``options`` warm-started from a neighbour (``kind`` "neighbour") or restarted monotone
     ("restart")."""

@@ -318,6 +318,78 @@ def test_a_point_whose_warm_solve_fails_is_solved_cold(monkeypatch) -> None:
     assert rows[1]["status"] == "infeasible" and rows[1]["solve_s"] == 6.0
 
 
+def test_a_failed_point_is_solved_again_warm_from_a_converged_neighbour(monkeypatch) -> None:
+    """Measured: DARwIn's SUB at the home COM, the chain's cold first point, failed the re-check
+    where warm from the point behind it converges (1.174 m/s, 16 s). A point of the run that
+    failed is solved once more from a converged grid neighbour it was not started from (time and
+    iterations of both attempts counted); one started from its only converged neighbour, or one
+    that spent its budget, is not."""
+    from bobgym.labelers.ocp.transcription import PointResult
+
+    calls, fails, warm_fails, spent = [], {0.0}, set(), set()
+
+    def fake(tr, par, direction, warm):
+        x = round(float(par[0]), 6)
+        start = None if warm is None else round(float(warm.w[0]), 6)
+        calls.append((x, start))
+        bad = x in (fails if warm is None else warm_fails)
+        status = "max_time" if x in spent else "infeasible" if bad else "ok"
+        return PointResult(status, 0.5, 0.5, 3.0, 10, 0.1, "-", np.full(3 * tr.problem.nv, x), None)
+
+    monkeypatch.setattr(st, "solve_point", fake)
+    cfg = st.StepConfig("darwin", 0.057, boundaries=("ss",))
+    rows = st.run_chain(cfg, None, {}, ("ss", "max", [[0.0, 0.01], [-0.01]]))
+    assert calls == [(0.0, None), (0.01, None), (-0.01, None), (0.0, -0.01)]
+    assert [(r["x"], r["status"], r["solve_s"], r["iterations"]) for r in rows] == [
+        (0.0, "ok", 6.0, 20), (0.01, "ok", 3.0, 10), (-0.01, "ok", 3.0, 10)]  # fmt: skip
+    calls.clear()
+    fails, warm_fails = {0.01}, {0.01}  # fails warm and cold: from its start, then the other side
+    rows = st.run_chain(cfg, None, {}, ("ss", "max", [[0.0, 0.01, 0.02]]))
+    assert calls == [(0.0, None), (0.01, 0.0), (0.01, None), (0.02, 0.0), (0.01, 0.02)]
+    assert [r["status"] for r in rows] == ["ok", "infeasible", "ok"]
+    calls.clear()
+    rows = st.run_chain(cfg, None, {}, ("ss", "max", [[0.0, 0.01]]))  # its start the only one
+    assert calls == [(0.0, None), (0.01, 0.0), (0.01, None)]
+    calls.clear()
+    fails, warm_fails, spent = set(), set(), {0.01}  # spent its budget: not again
+    rows = st.run_chain(cfg, None, {}, ("ss", "max", [[0.0, 0.01, 0.02]]))
+    assert calls == [(0.0, None), (0.01, 0.0), (0.02, 0.0)]
+    assert [r["status"] for r in rows] == ["ok", "max_time", "ok"]
+
+
+def test_a_solve_that_spends_its_cpu_budget_ends_its_point_unlabeled(monkeypatch) -> None:
+    """``max_solve_s`` reaches IPOPT (a budget below one iteration's: every solve ends
+    ``max_time``), and such a solve ends its point: no max_iter continuation, monotone retry,
+    cold retry or DS continuation after it, so a point costs one budget; the chain stops after
+    ``stop_after`` such points, and a resumed set keeps them (they are not labels)."""
+    calls = []
+    real = Transcription.solve_state
+
+    def counted(self, *args, **kwargs):
+        calls.append(self.problem.kind)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Transcription, "solve_state", counted)
+    with pytest.raises(ValueError, match="max_solve_s must be > 0"):
+        st.StepConfig("darwin", 0.057, max_solve_s=0.0)
+    cfg = st.StepConfig("darwin", 0.057, boundaries=("ds",), max_solve_s=1e-3)
+    assert cfg.options()["ipopt"]["ipopt.max_cpu_time"] == 1e-3
+    legs = [[0.03, 0.035, 0.04]]
+    rows = st.run_chain(cfg, None, {}, ("ds", "max", legs))  # cold: direct, no continuation
+    assert [r["status"] for r in rows] == ["max_time", "max_time"] and calls == ["ds", "ds"]
+    assert all(r["value"] is None for r in rows)
+    calls.clear()
+    problem = st.make_problem(cfg, "ds")
+    tr = st.transcription(cfg, problem)
+    par = st.parameters(cfg, problem, 0.03)
+    stored = {**rows[0], "status": "ok", "value": 0.2, "violation": 0.1}
+    done = {(cfg.model, 0.03, round(float(par[1]), 4), "ds:max"):
+            (stored, problem.guess(par[0], par[1], tr.t, par).tolist())}  # fmt: skip
+    rows = st.run_chain(cfg, None, done, ("ds", "max", legs))  # warm from the stored point
+    assert [r["status"] for r in rows] == ["ok", "max_time", "max_time"]
+    assert calls == ["ds", "ds"]  # one solve per point: neither the warm one nor the cold retried
+
+
 def test_the_tied_multipliers_carry_over_to_the_rows_the_untied_problem_shares() -> None:
     """The continuation's first rung starts from the tied optimum's multipliers: a row gets the
     tied row with its key (the same constraint at the same point: the same bounds), the rows the
@@ -464,3 +536,35 @@ def test_a_label_set_of_another_trunk_bound_is_not_resumed(tmp_path) -> None:
     st.check_set(rows, free, tmp_path)  # the same set: resumed
     with pytest.raises(ValueError, match="holds trunk_pitch=None, this sweep has 1.0"):
         st.check_set(rows, st.StepConfig("darwin", 0.057, trunk_pitch=1.0), tmp_path)
+
+
+@pytest.mark.parametrize("model", ["darwin", "human_step"])
+def test_the_shipped_label_sets_are_of_the_current_model_and_nest(model: str) -> None:
+    """The label sets docs/stepping.md quotes, shipped for the report: of the current model
+    hash (a changed model must be measured again), every boundary with values, CB1 below the
+    paper's SUB wherever both have a value (SUB asks nothing after the step), and the SS BSB's
+    forward end below CB1's at and behind the home COM x. Ahead of it the two meet: DARwIn's
+    CB1 at x = 0.020 m is 0.404 m/s, its SS end 0.408 (a cold CB1 start there spends its
+    600 s; docs/stepping.md), so SS within CB1 is not met at every x."""
+    reg = st.load_steps(st.SHIPPED / f"{model}.steps.parquet", model)
+    for b in st.BOUNDARIES:
+        assert not np.isnan(reg.bounds[b][1]).all(), b
+    ss, cb1, sub = (reg.bounds[b][1] for b in ("ss", "cb1", "sub"))
+    behind = reg.x <= st.make_problem(st.StepConfig(model, 0.0), "ss").home_x() + 1e-6
+    for low, high, where in ((cb1, sub, True), (ss, cb1, behind)):
+        both = ~np.isnan(low) & ~np.isnan(high) & where
+        assert both.sum() >= 2 and np.all(low[both] < high[both])
+
+
+def test_the_report_draws_the_shipped_label_sets_and_combine_refuses_a_mix(tmp_path) -> None:
+    """Without label sets in the given directory the report draws the shipped ones (a fresh
+    clone's report has the regions); combining sets of two models is refused in one line."""
+    text = st.report_section(tmp_path / "out", directory=tmp_path)
+    for model in ("darwin", "human_step"):
+        assert (
+            f"### {model}: step length" in text
+            and (tmp_path / "out" / f"steps_{model}.png").exists()
+        )
+    assert "| ds |" in text and "shipped" in text
+    with pytest.raises(ValueError, match="model"):
+        st.combine("darwin", [st.SHIPPED / "human_step.steps.parquet"], tmp_path / "mix.parquet")
