@@ -487,8 +487,9 @@ def refill(
 ) -> list[tuple[float, PointResult]]:  # fmt: skip
     """The failed points of this run (``started``: x to the x it was warm from, None if cold;
     not those that spent their budget) solved once more, warm from a converged neighbour on the
-    grid that they were not started from: ``(x, result)`` of those that converge now (their
-    time and iterations include the failed attempts'). Measured: DARwIn's SUB at the home COM, the
+    grid that they were not started from (until one converges or spends its budget): ``(x,
+    result)`` of those that converge now (their time and iterations include the failed
+    attempts'). Measured: DARwIn's SUB at the home COM, the
     chain's cold first point, failed the re-check after its polish (the shoulder's speed 1.01
     tolerances over, 683 iterations); warm from the point 1 cm behind it converges to 1.174 m/s
     (64 iterations, 16 s; docs/stepping.md)."""
@@ -504,6 +505,7 @@ def refill(
                 res.solve_s += rows[x]["solve_s"]
                 res.iterations += rows[x]["iterations"]
                 out.append((x, res))
+            if res.status in ("ok", SPENT):
                 break
     return out
 

@@ -326,35 +326,39 @@ def test_a_failed_point_is_solved_again_warm_from_a_converged_neighbour(monkeypa
     that spent its budget, is not."""
     from bobgym.labelers.ocp.transcription import PointResult
 
-    calls, fails, warm_fails, spent = [], {0.0}, set(), set()
+    calls, outcome = [], {}  # (x, cold) -> status; "ok" where not given
 
     def fake(tr, par, direction, warm):
         x = round(float(par[0]), 6)
         start = None if warm is None else round(float(warm.w[0]), 6)
         calls.append((x, start))
-        bad = x in (fails if warm is None else warm_fails)
-        status = "max_time" if x in spent else "infeasible" if bad else "ok"
+        status = outcome.get((x, warm is None), "ok")
         return PointResult(status, 0.5, 0.5, 3.0, 10, 0.1, "-", np.full(3 * tr.problem.nv, x), None)
+
+    def chain(legs):
+        calls.clear()
+        return [r["status"] for r in st.run_chain(cfg, None, {}, ("ss", "max", legs))]
 
     monkeypatch.setattr(st, "solve_point", fake)
     cfg = st.StepConfig("darwin", 0.057, boundaries=("ss",))
+    outcome[(0.0, True)] = "infeasible"  # the chain's cold first point
     rows = st.run_chain(cfg, None, {}, ("ss", "max", [[0.0, 0.01], [-0.01]]))
     assert calls == [(0.0, None), (0.01, None), (-0.01, None), (0.0, -0.01)]
     assert [(r["x"], r["status"], r["solve_s"], r["iterations"]) for r in rows] == [
         (0.0, "ok", 6.0, 20), (0.01, "ok", 3.0, 10), (-0.01, "ok", 3.0, 10)]  # fmt: skip
-    calls.clear()
-    fails, warm_fails = {0.01}, {0.01}  # fails warm and cold: from its start, then the other side
-    rows = st.run_chain(cfg, None, {}, ("ss", "max", [[0.0, 0.01, 0.02]]))
+    outcome[(0.0, False)] = "max_time"  # the refill spends its budget: not from the other side
+    assert chain([[0.0, 0.01], [-0.01]]) == ["infeasible", "ok", "ok"]
+    assert calls == [(0.0, None), (0.01, None), (-0.01, None), (0.0, -0.01)]
+    outcome.clear()
+    outcome.update({(0.01, True): "infeasible", (0.01, False): "infeasible"})
+    assert chain([[0.0, 0.01, 0.02]]) == ["ok", "infeasible", "ok"]  # from its start, then 0.02
     assert calls == [(0.0, None), (0.01, 0.0), (0.01, None), (0.02, 0.0), (0.01, 0.02)]
-    assert [r["status"] for r in rows] == ["ok", "infeasible", "ok"]
-    calls.clear()
-    rows = st.run_chain(cfg, None, {}, ("ss", "max", [[0.0, 0.01]]))  # its start the only one
+    assert chain([[0.0, 0.01]]) == ["ok", "infeasible"]  # its start the only converged neighbour
     assert calls == [(0.0, None), (0.01, 0.0), (0.01, None)]
-    calls.clear()
-    fails, warm_fails, spent = set(), set(), {0.01}  # spent its budget: not again
-    rows = st.run_chain(cfg, None, {}, ("ss", "max", [[0.0, 0.01, 0.02]]))
+    outcome.clear()
+    outcome[(0.01, False)] = "max_time"  # spent its budget: not again, though 0.02 converged
+    assert chain([[0.0, 0.01, 0.02]]) == ["ok", "max_time", "ok"]
     assert calls == [(0.0, None), (0.01, 0.0), (0.02, 0.0)]
-    assert [r["status"] for r in rows] == ["ok", "max_time", "ok"]
 
 
 def test_a_solve_that_spends_its_cpu_budget_ends_its_point_unlabeled(monkeypatch) -> None:
