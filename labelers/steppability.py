@@ -322,6 +322,8 @@ def polish(tr: Transcription, par: np.ndarray, direction: str, res: PointResult)
         # a feasibility question: an iterate that passes the independent re-check is a verified
         # recovery, whatever IPOPT's optimality test of the smoothness objective says
         polished.status, polished.value = "ok", polished.objective_velocity
+    if polished.status == SPENT:
+        return polished.after(res)  # the budget ends the point (SPENT)
     if polished.status != "ok":
         return res.after(polished)  # the optimum's failure stands
     polished = polished.after(res)
@@ -489,10 +491,9 @@ def refill(
     not those that spent their budget) solved once more, warm from a converged neighbour on the
     grid that they were not started from (until one converges or spends its budget): ``(x,
     result)`` of those that converge now (their time and iterations include the failed
-    attempts'). Measured: DARwIn's SUB at the home COM, the
-    chain's cold first point, failed the re-check after its polish (the shoulder's speed 1.01
-    tolerances over, 683 iterations); warm from the point 1 cm behind it converges to 1.174 m/s
-    (64 iterations, 16 s; docs/stepping.md)."""
+    attempts'). Measured: DARwIn's SUB at the home COM, the chain's cold first point, failed the
+    re-check after its polish (the shoulder's speed 1.01 tolerances over, 683 iterations);
+    refilled from the point 1 cm behind it converges to 1.174 m/s in 37 more (docs/stepping.md)."""
     xs = sorted(rows)
     out = []
     for a, x in enumerate(xs):
@@ -786,7 +787,7 @@ def report_section(out: Path, directory: Path = Path("runs")) -> str:
                 "|---|---|---|---|---|",
             ]
             for b, n in region_numbers(reg, home).items():
-                r = next((r for r in rows if r["boundary"] == b), rows[0])  # cb1's v_min: ss
+                r = next((r for r in rows if r["boundary"] == b), rows[0])  # the LIP's SUB: none
                 lines.append(
                     f"| {b} | ({r['swing_dx']}, {r['swing_dz']}) | {n['x_extent'][0]:.3f} .. "
                     f"{n['x_extent'][1]:.3f} | {n['v_min_home']:.3f} | {n['v_max_home']:.3f} |"

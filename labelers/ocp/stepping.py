@@ -443,14 +443,14 @@ class StepProblem(BobProblem):
         for sign in (-1.0, 1.0):
             solver = ca.nlpsol("ds_reach", "ipopt", {"x": r, "f": -sign * o["com"][0], "g": g},
                                QUIET)  # fmt: skip
-            found = []
+            found = []  # the COM x of each converged posture
             for r0 in starts:
                 sol = solver(x0=np.clip(r0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=c.lb, ubg=c.ub)
                 if solver.stats()["success"]:
                     found.append(-sign * float(sol["f"]))
             if not found:
                 raise RuntimeError(f"no DS posture at COM height {y:.4f} m, step {step_length} m")
-            ends.append(sign * max(sign * v for v in found))
+            ends.append(max(found) if sign > 0 else min(found))
         return ends[0], ends[1]
 
     def guess(

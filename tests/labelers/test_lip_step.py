@@ -179,12 +179,16 @@ def test_a_resumed_label_set_warm_starts_from_the_stored_points(tmp_path, monkey
         assert warm.value == pytest.approx(stored[neighbour]), (x, direction)
 
 
-@pytest.mark.parametrize(("violation", "status"), [(0.5, "ok"), (2.0, "failed_check")])
+@pytest.mark.parametrize(
+    ("polish", "violation", "status"),
+    [("max_iter", 0.5, "ok"), ("max_iter", 2.0, "failed_check"), ("max_time", 0.5, "max_time")],
+)
 def test_a_polish_at_the_iteration_limit_counts_if_it_passes_the_recheck(
-    violation: float, status: str, monkeypatch
+    polish: str, violation: float, status: str, monkeypatch
 ) -> None:
     """The polish is a feasibility question: an iterate at IPOPT's iteration limit is a label
-    when the independent re-check passes, and the optimum's failure stands when it does not."""
+    when the independent re-check passes, and the optimum's failure stands when it does not;
+    a polish that spends its CPU budget ends the point ``max_time`` (no label, no retry)."""
     tr = _transcription("ss")
     solve = tr.solve_state
 
@@ -193,7 +197,7 @@ def test_a_polish_at_the_iteration_limit_counts_if_it_passes_the_recheck(
         if sign != 0.0:
             res.status, res.value = "failed_check", None
         else:
-            res.status, res.value, res.violation = "max_iter", None, violation
+            res.status, res.value, res.violation = polish, None, violation
         return res
 
     monkeypatch.setattr(tr, "solve_state", limited)

@@ -13,6 +13,7 @@ from bobgym.labelers.ocp.stepping import PIN_SLACK, PIN_TOL, StepProblem
 from bobgym.labelers.ocp.transcription import KNOTS_ONLY_BAND, Transcription
 from bobgym.labelers.ocp.wholebody import WholeBodyProblem
 from bobgym.models import load_model
+from bobgym.models.posture import home_com
 
 ARMS = ("shoulder", "elbow", "wrist")
 
@@ -554,7 +555,7 @@ def test_the_shipped_label_sets_are_of_the_current_model_and_nest(model: str) ->
     for b in st.BOUNDARIES:
         assert not np.isnan(reg.bounds[b][1]).all(), b
     ss, cb1, sub = (reg.bounds[b][1] for b in ("ss", "cb1", "sub"))
-    behind = reg.x <= st.make_problem(st.StepConfig(model, 0.0), "ss").home_x() + 1e-6
+    behind = reg.x <= home_com(load_model(model))[0] + 1e-6
     for low, high, where in ((cb1, sub, True), (ss, cb1, behind)):
         both = ~np.isnan(low) & ~np.isnan(high) & where
         assert both.sum() >= 2 and np.all(low[both] < high[both])
