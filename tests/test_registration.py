@@ -33,6 +33,13 @@ def test_plain_gym_make_after_install():
     assert out.stdout.strip() == "SegmentedFootStand-v0", out.stderr
 
 
+def _not_built_from(directory: str, names: list[str]) -> list[str]:
+    """What a build does not read: version control, outputs, and virtual environments (one in
+    the checkout, as a CI venv made there, is gigabytes: two copies of one filled /tmp)."""
+    skip = {".git", "runs", "build", "out"}
+    return [n for n in names if n in skip or (Path(directory, n) / "pyvenv.cfg").exists()]
+
+
 @pytest.mark.parametrize("hook", ["build_wheel", "build_editable"])
 def test_both_install_modes_ship_the_pth(hook, tmp_path):
     """``pip install .`` and ``pip install -e .`` (how contributors work) both register the ids:
@@ -40,7 +47,7 @@ def test_both_install_modes_ship_the_pth(hook, tmp_path):
     top level, where pip puts it into site-packages."""
     root = Path(__file__).resolve().parents[1]  # the checkout these tests belong to
     source = tmp_path / "src"  # a copy, so the build leaves nothing in the checkout
-    shutil.copytree(root, source, ignore=shutil.ignore_patterns(".git", "runs", "build", "out"))
+    shutil.copytree(root, source, ignore=_not_built_from)
     code = f"import sys; from setuptools import build_meta; print(build_meta.{hook}(sys.argv[1]))"
     out = subprocess.run(
         [sys.executable, "-c", code, str(tmp_path)],
