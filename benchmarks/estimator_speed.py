@@ -6,8 +6,10 @@ Prints (medians of ``--repeats``): batched states/s and single-state microsecond
 estimator (goals: >= 1,000,000 states/s on 2 cores, <= 20 us) and of the XCoM rule on the same
 states; the labeler's ray margin of one of those states (s, a cold solve); and an env step with
 and without the ``BalanceEstimate`` wrapper (goal: <= 10 % more; runs of the two alternate, the
-overhead is the median paired ratio). The states are the baseline's under the env's random
-pushes, tiled to the batch size.
+overhead is the median paired ratio), both replaying the baseline's actions of one episode under
+the env's random pushes, so that every step is in a stance and estimated (``estimated``: the
+fraction that was). The states are the baseline's under the env's random pushes, tiled to the
+batch size.
 """
 
 from __future__ import annotations
@@ -54,21 +56,39 @@ def _median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
-def _env_steps_us(plain, wrapped, steps: int, repeats: int) -> tuple[float, float, float]:
-    """Median step time (us) of both envs and the median of the paired ratios minus 1: the runs
-    alternate, so that a drift of the machine's speed hits both alike."""
-    zero = np.zeros(plain.action_space.shape)
+def baseline_actions(env_id: str, steps: int, seed: int = 0) -> list[np.ndarray]:
+    """The baseline's actions of one episode from ``reset(seed)`` under the env's random pushes
+    (at most ``steps``): replayed, they give both envs the same standing motion."""
+    env = gym.make(env_id)
+    agent = catalogue.load_baseline(env_id, env)
+    obs, _ = env.reset(seed=seed)
+    actions = []
+    while len(actions) < steps:
+        actions.append(agent(obs))
+        obs, _, terminated, truncated, _ = env.step(actions[-1])
+        if terminated or truncated:
+            break
+    return actions
+
+
+def _env_steps_us(plain, wrapped, actions, repeats: int) -> tuple[float, float, float, float]:
+    """Median step time (us) of both envs replaying ``actions`` from ``reset(seed=0)``, the median
+    of the paired ratios minus 1 (the runs alternate, so that a drift of the machine's speed hits
+    both alike) and the fraction of the wrapped steps that had an estimate (in a stance)."""
 
     def run(env) -> float:
-        env.reset(seed=0, options={"push": []})
+        env.reset(seed=0)
         t = time.perf_counter()
-        for _ in range(steps):
-            env.step(zero)
-        return (time.perf_counter() - t) / steps * 1e6
+        for a in actions:
+            env.step(a)
+        return (time.perf_counter() - t) / len(actions) * 1e6
 
     pairs = [(run(plain), run(wrapped)) for _ in range(repeats)]
     ratio = statistics.median(w / p for p, w in pairs)
-    return statistics.median(p for p, _ in pairs), statistics.median(w for _, w in pairs), ratio - 1
+    steps = statistics.median(p for p, _ in pairs), statistics.median(w for _, w in pairs)
+    wrapped.reset(seed=0)
+    seen = [wrapped.step(a)[-1]["balance_class"] is not None for a in actions]
+    return *steps, ratio - 1, sum(seen) / len(seen)
 
 
 def main() -> None:
@@ -109,10 +129,11 @@ def main() -> None:
         res["speedup_single_vs_labeler"] = res["labeler_single_s"] / (
             res["estimator_single_us"] * 1e-6
         )
-    plain = gym.make(env_id, random_pushes=False)
-    wrapped = BalanceEstimate(gym.make(env_id, random_pushes=False), est)
-    res["env_step_us"], res["wrapped_step_us"], res["wrapper_overhead"] = _env_steps_us(
-        plain, wrapped, 200, 4 * args.repeats
+    actions = baseline_actions(env_id, 200)
+    plain, wrapped = gym.make(env_id), BalanceEstimate(gym.make(env_id), est)
+    res["env_steps"] = len(actions)
+    res["env_step_us"], res["wrapped_step_us"], res["wrapper_overhead"], res["estimated"] = (
+        _env_steps_us(plain, wrapped, actions, 4 * args.repeats)
     )
     res["batched_ratio_vs_xcom"] = res["estimator_states_per_s"] / res["xcom_states_per_s"]
     print(json.dumps(res, indent=1))

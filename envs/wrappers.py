@@ -48,28 +48,28 @@ class BalanceEstimate(gym.Wrapper):
         self.estimator = estimator
         self.terminate_on_falling = terminate_on_falling
         self.min_confidence = min_confidence
+        self._base = env.unwrapped  # read each step: the wrapper chain's lookup costs a microsecond
 
-    def _estimate(self, info: dict) -> dict:
-        if info.get("contact_mode") not in FEASIBLE_MODES:  # off every stance: nothing to judge
-            return dict.fromkeys(("balance_class", "balance_margin", "balance_confidence"))
-        d = self.env.unwrapped.data
-        e = self.estimator.estimate_one(
-            d.qpos, d.qvel, info["com"], info["com_vel"], info["contact_mode"]
-        )
-        return {
-            "balance_class": e["balance_class"],
-            "balance_margin": e["margin"],
-            "balance_confidence": e["confidence"],
-        }
+    def _estimate(self, info: dict) -> None:
+        mode = info.get("contact_mode")
+        if mode not in FEASIBLE_MODES:  # off every stance: nothing to judge
+            info["balance_class"] = info["balance_margin"] = info["balance_confidence"] = None
+            return
+        d = self._base.data
+        margin, p = self.estimator.margin_one(d.qpos, d.qvel, info["com"], info["com_vel"], mode)
+        balanced = margin > 0
+        info["balance_class"] = "balanced" if balanced else "falling"
+        info["balance_margin"] = margin
+        info["balance_confidence"] = p if balanced else 1.0 - p
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
-        info.update(self._estimate(info))
+        self._estimate(info)
         return obs, info
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        info.update(self._estimate(info))
+        self._estimate(info)
         if (
             self.terminate_on_falling
             and not terminated

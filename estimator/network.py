@@ -200,6 +200,28 @@ class Estimator:
         """The estimate of one state as Python scalars (:meth:`estimate`'s keys but
         ``margin_spread``): the single-state path, the features one Python list and the
         network six numpy calls."""
+        vx, lo0, hi0, e = self._network_one(qpos, qvel, com, com_vel, mode)
+        mu, p = self._members_one(lo0, hi0, e)
+        d_lo, d_hi = lo0 + e[-2], hi0 + e[-1]
+        speed = abs(vx)
+        moving = speed > 1e-9
+        return {
+            "balance_class": "balanced" if mu > 0 else "falling", "margin": mu,
+            "d_lo": d_lo, "d_hi": d_hi,
+            "s_min": 1.0 - d_lo / speed if moving else -math.inf,
+            "s_max": 1.0 + d_hi / speed if moving else math.inf,
+            "p_balanced": p, "confidence": p if mu > 0 else 1.0 - p,
+        }  # fmt: skip
+
+    def margin_one(self, qpos, qvel, com, com_vel, mode: int) -> tuple[float, float]:
+        """One state's ``(margin, p_balanced)`` only, as :meth:`estimate_one` gives them: the
+        env wrapper's path (it builds no dict and no ray ends)."""
+        _, lo0, hi0, e = self._network_one(qpos, qvel, com, com_vel, mode)
+        return self._members_one(lo0, hi0, e)
+
+    def _network_one(self, qpos, qvel, com, com_vel, mode: int):
+        """One state through the network: its COM x-velocity, the XCoM rule's ends along its
+        ray ``(lo0, hi0)`` and the outputs, every member's two corrections then their means."""
         lay = self.layout
         cx, cz = com.tolist() if isinstance(com, np.ndarray) else map(float, com)
         vx, vz = com_vel.tolist() if isinstance(com_vel, np.ndarray) else map(float, com_vel)
@@ -221,23 +243,23 @@ class Estimator:
         np.maximum(np.dot(np.array(row, dtype=np.float32), self.w1, out=h1), zeros, out=h1)
         np.matmul(self._h1_stacked, self.w2, out=self._h2_stacked)
         np.maximum(h2, zeros, out=h2)
-        e = np.dot(h2, self.w3_one, out=self._out).tolist()  # corrections, then their means
-        lo0, hi0 = (back, front) if vx >= 0 else (front, back)
-        margins = [lo0 + a if lo0 + a < hi0 + b else hi0 + b for a, b in zip(e[0:-2:2], e[1:-2:2])]
-        k = self.members
-        mu = sum(margins) / k
-        spread = math.sqrt(max(sum([m * m for m in margins]) / k - mu * mu, 0.0))
-        d_lo, d_hi = lo0 + e[-2], hi0 + e[-1]
-        p = 0.5 + 0.5 * math.tanh(0.5 * mu / math.sqrt((self.a * spread) ** 2 + self.b**2))
-        speed = abs(vx)
-        moving = speed > 1e-9
-        return {
-            "balance_class": "balanced" if mu > 0 else "falling", "margin": mu,
-            "d_lo": d_lo, "d_hi": d_hi,
-            "s_min": 1.0 - d_lo / speed if moving else -math.inf,
-            "s_max": 1.0 + d_hi / speed if moving else math.inf,
-            "p_balanced": p, "confidence": p if mu > 0 else 1.0 - p,
-        }  # fmt: skip
+        e = np.dot(h2, self.w3_one, out=self._out).tolist()
+        return (vx, back, front, e) if vx >= 0 else (vx, front, back, e)
+
+    def _members_one(self, lo0: float, hi0: float, e: list) -> tuple[float, float]:
+        """The members' mean margin and the calibrated ``p_balanced`` (one state)."""
+        s = s2 = 0.0
+        for i in range(0, 2 * self.members, 2):
+            m = lo0 + e[i]
+            hi = hi0 + e[i + 1]
+            if hi < m:
+                m = hi
+            s += m
+            s2 += m * m
+        mu = s / self.members
+        var = s2 / self.members - mu * mu
+        scale = math.sqrt(self.a * self.a * (var if var > 0.0 else 0.0) + self.b * self.b)
+        return mu, 0.5 + 0.5 * math.tanh(0.5 * mu / scale)
 
 
 def _block_diagonal(w: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
 """The estimator's three evaluation paths agree: blocks of states (``estimate``), the members'
-ends of feature rows (``ends`` + ``summarise``) and one state (``estimate_one``); each refuses a
-bad state in one line."""
+ends of feature rows (``ends`` + ``summarise``) and one state (``estimate_one``, and
+``margin_one``, the env wrapper's); each refuses a bad state in one line."""
 
 from __future__ import annotations
 
@@ -41,8 +41,9 @@ def test_blocks_equal_one_pass_and_single_states(est):
         if k != "balance_class":
             assert batch[k] == pytest.approx(ref[k], rel=1e-6, abs=1e-7), k
     for i in (0, CHUNK - 1, CHUNK, 2 * CHUNK + 6):
-        one = est.estimate_one(*(s[k][i] for k in ("qpos", "qvel", "com", "com_vel")),
-                               int(s["mode"][i]))  # fmt: skip
+        state = [s[k][i] for k in ("qpos", "qvel", "com", "com_vel")] + [int(s["mode"][i])]
+        one = est.estimate_one(*state)
+        assert est.margin_one(*state) == (one["margin"], one["p_balanced"])  # the wrapper's
         assert one["balance_class"] == batch["balance_class"][i]
         for k in ("margin", "d_lo", "d_hi", "p_balanced", "confidence", "s_min", "s_max"):
             assert one[k] == pytest.approx(float(batch[k][i]), rel=1e-4, abs=1e-5), (i, k)
@@ -56,8 +57,9 @@ def test_a_non_finite_state_is_refused_on_every_path(est, bad):
     with pytest.raises(ValueError, match="non-finite"):
         est.estimate(**s)
     one = {k: v[CHUNK] for k, v in s.items()}
-    with pytest.raises(ValueError, match="non-finite"):
-        est.estimate_one(one["qpos"], one["qvel"], one["com"], one["com_vel"], int(one["mode"]))
+    for path in (est.estimate_one, est.margin_one):
+        with pytest.raises(ValueError, match="non-finite"):
+            path(one["qpos"], one["qvel"], one["com"], one["com_vel"], int(one["mode"]))
     with pytest.raises(ValueError, match="qpos of 7"):
         est.estimate_one(one["qpos"][:6], one["qvel"], one["com"], one["com_vel"], 1)
     with pytest.raises(ValueError, match="contact mode must be one of"):
