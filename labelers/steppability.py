@@ -737,6 +737,15 @@ def region_numbers(regions: StepRegions, home: float) -> dict[str, dict]:
     return out
 
 
+def touchdown_s(row: dict) -> float | None:
+    """When a SUB or CB1 optimum's swing foot reaches the step (s): the SUB's horizon, CB1's
+    touch-down at TOUCHDOWN of its own; None for a balanced region or a point without a value.
+    Against ``min_swing_time`` it says whether the shortest swing binds (docs/stepping.md)."""
+    if row["status"] != "ok" or row["boundary"] not in ("sub", "cb1"):
+        return None
+    return row["horizon_s"] * (TOUCHDOWN if row["boundary"] == "cb1" else 1.0)
+
+
 def combine(model: str, paths: list[Path], out: Path) -> Path:
     """The rows of a model's stored label sets (each of some boundaries, all at one step length
     and arms; their part files too) as one file, for the report (:data:`SHIPPED`); a one-line
@@ -783,14 +792,18 @@ def report_section(out: Path, directory: Path = Path("runs")) -> str:
                 f"![regions]({figure})",
                 "",
                 "| boundary | swing ankle (m) | x extent (m) | v_min at home (m/s) | "
-                "v_max at home (m/s) |",
-                "|---|---|---|---|---|",
+                f"v_max at home (m/s) | step reached at home (s; min {o['min_swing_time']}) |",
+                "|---|---|---|---|---|---|",
             ]
+            at = float(reg.x[np.argmin(np.abs(reg.x - home))])
             for b, n in region_numbers(reg, home).items():
                 r = next((r for r in rows if r["boundary"] == b), rows[0])  # the LIP's SUB: none
+                top = (r for r in rows if r["boundary"] == b and r["direction"] == "max")
+                t = next((touchdown_s(r) for r in top if abs(r["x"] - at) < 1e-6), None)
                 lines.append(
                     f"| {b} | ({r['swing_dx']}, {r['swing_dz']}) | {n['x_extent'][0]:.3f} .. "
-                    f"{n['x_extent'][1]:.3f} | {n['v_min_home']:.3f} | {n['v_max_home']:.3f} |"
+                    f"{n['x_extent'][1]:.3f} | {n['v_min_home']:.3f} | {n['v_max_home']:.3f} | "
+                    f"{'-' if t is None else f'{t:.3f}'} |"
                 )
             lines.append("")
     if not lines:

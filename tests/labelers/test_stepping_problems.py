@@ -549,8 +549,8 @@ def test_the_shipped_label_sets_are_of_the_current_model_and_nest(model: str) ->
     hash (a changed model must be measured again), every boundary with values, CB1 below the
     paper's SUB wherever both have a value (SUB asks nothing after the step), and the SS BSB's
     forward end below CB1's at and behind the home COM x. Ahead of it the two meet: DARwIn's
-    CB1 at x = 0.020 m is 0.404 m/s, its SS end 0.408 (a cold CB1 start there spends its
-    600 s; docs/stepping.md), so SS within CB1 is not met at every x."""
+    CB1 at x = 0.020 m is 0.404 m/s, its SS end 0.408, so SS within CB1 is not met at every x
+    (the 0.2 s shortest swing binds there: 0.460 with 0.15 s; docs/stepping.md)."""
     reg = st.load_steps(st.SHIPPED / f"{model}.steps.parquet", model)
     for b in st.BOUNDARIES:
         assert not np.isnan(reg.bounds[b][1]).all(), b
@@ -571,5 +571,9 @@ def test_the_report_draws_the_shipped_label_sets_and_combine_refuses_a_mix(tmp_p
             and (tmp_path / "out" / f"steps_{model}.png").exists()
         )
     assert "| ds |" in text and "shipped" in text
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in text.splitlines()]
+    steps = [r[-1] for r in rows if r[0] in ("sub", "cb1")]
+    assert len(steps) == 4 and all(st.MIN_SWING_TIME - 1e-3 <= float(t) < 0.3 for t in steps)
+    assert all(r[-1] == "-" for r in rows if r[0] in ("ss", "ds"))  # no step in a balanced region
     with pytest.raises(ValueError, match="model"):
         st.combine("darwin", [st.SHIPPED / "human_step.steps.parquet"], tmp_path / "mix.parquet")
