@@ -52,7 +52,9 @@ KINDS = ("ss", "ds", "sub", "cb1")
 TOUCHDOWN = 0.1
 HORIZON = 3.0  # s, ss and ds (the standing BoB's)
 MAX_HORIZON = 4.0  # s, sub: t_step at most the paper's T; cb1: swings up to 0.4 s
-MIN_SWING_TIME = 0.2  # s, cb1 and sub: the swing lasts at least this long
+# s, cb1 and sub: the swing lasts at least this long; a modelling choice (the paper has none) that
+# binds almost every optimum and sets DARwIn's CB1 and the human's SUB (docs/stepping.md)
+MIN_SWING_TIME = 0.2
 PIN_TOL = 1e-3  # m, rad: the pinned foot's pose between the knots
 PIN_SLACK = 10.0  # cb1: the touch-down pins' bounds (m, rad) before the touch-down
 REST_DROP = 0.01  # m, the sampled COM height: the reference posture's lowered by 1 cm
