@@ -798,8 +798,8 @@ def report_section(out: Path, directory: Path = Path("runs")) -> str:
             at = float(reg.x[np.argmin(np.abs(reg.x - home))])
             for b, n in region_numbers(reg, home).items():
                 r = next((r for r in rows if r["boundary"] == b), rows[0])  # the LIP's SUB: none
-                top = (r for r in rows if r["boundary"] == b and r["direction"] == "max")
-                t = next((touchdown_s(r) for r in top if abs(r["x"] - at) < 1e-6), None)
+                top = (q for q in rows if q["boundary"] == b and q["direction"] == "max")
+                t = next((touchdown_s(q) for q in top if abs(q["x"] - at) < 1e-6), None)
                 lines.append(
                     f"| {b} | ({r['swing_dx']}, {r['swing_dz']}) | {n['x_extent'][0]:.3f} .. "
                     f"{n['x_extent'][1]:.3f} | {n['v_min_home']:.3f} | {n['v_max_home']:.3f} | "
