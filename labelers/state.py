@@ -163,10 +163,10 @@ class StateLabeler:
                 self.mjmodel, cop, fz, mu, torque_model, impulse_body=self.body, profile=profile
             )
         self.profile = getattr(self.base, "profile", contact_profile(profile))
-        self.options = {**transcription_options(model), **STATE_TRANSCRIPTION.get(self.family, {})}
-        budget = ipopt_options.cpu_budget(max_solve_s)
-        if budget:
-            self.options["ipopt"] = {**self.options.get("ipopt", {}), **budget}
+        self.options = ipopt_options.with_cpu_budget(
+            {**transcription_options(model), **STATE_TRANSCRIPTION.get(self.family, {})},
+            max_solve_s,
+        )
         self._transcriptions: dict[tuple[str, float], Transcription] = {}
 
     # ------------------------------------------------------------------ states

@@ -166,10 +166,7 @@ class StepConfig:
         out = dict(TRANSCRIPTION[self.family])
         if self.n_intervals is not None:
             out["n_intervals"] = self.n_intervals
-        budget = ipopt_options.cpu_budget(self.max_solve_s)
-        if budget:
-            out["ipopt"] = {**out.get("ipopt", {}), **budget}
-        return out
+        return ipopt_options.with_cpu_budget(out, self.max_solve_s)
 
     def grid_spacing(self) -> float:
         return self.spacing or round(custom_numeric(load_model(self.model), "foot_fl") / 10, 4)

@@ -47,6 +47,13 @@ def cpu_budget(max_solve_s: float | None) -> dict:
     return {"ipopt.max_cpu_time": float(max_solve_s)}
 
 
+def with_cpu_budget(options: dict, max_solve_s: float | None) -> dict:
+    """Transcription ``options`` with the :func:`cpu_budget` added to their ``ipopt`` entry (a
+    copy; the same options for None)."""
+    budget = cpu_budget(max_solve_s)
+    return {**options, "ipopt": {**options.get("ipopt", {}), **budget}} if budget else options
+
+
 def warm(options: dict, kind: str) -> dict:
     """``options`` warm-started from a neighbour (``kind`` "neighbour") or restarted monotone
     ("restart")."""
