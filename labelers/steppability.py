@@ -14,11 +14,11 @@ A COM state of single support (x, v) is ``balanced`` inside the SS BSB, ``steppa
 with v up to CB1's v_max, ``falling`` otherwise, and ``unknown`` where a boundary it depends on
 has no value at that x (a solver failure is never a label). Each (boundary, direction) is one job:
 a chain over x walking outward from the home COM, warm-started from its last converged neighbour
-(a two-legged chain's first DS or CB1 point by a continuation, and a point whose warm solve
-fails cold, the same way), stopping after ``stop_after``
-points without a value; an optimum that fails the re-check is polished 1 % inwards. Jobs run in
-processes and write one part file per point (resumable, warm from the stored points,
-:mod:`bobgym.labelers.dataset`).
+(a two-legged chain's first DS or CB1 point by a continuation, an upright-trunk point by
+tightening the trunk's bound from the free optimum, and a point whose warm solve fails cold, the
+same way), stopping after ``stop_after`` points without a value; an optimum that fails the
+re-check is polished 1 % inwards. Jobs run in processes and write one part file per point
+(resumable, warm from the stored points, :mod:`bobgym.labelers.dataset`).
 """
 
 from __future__ import annotations
@@ -80,6 +80,9 @@ SPENT = "max_time"
 #: s: a two-legged CB1 chain's first point is solved cold with this shortest swing first, then
 #: with the label set's, warm from it (:func:`cb1_continuation`; DARwIn: docs/stepping.md)
 CB1_FIRST_SWING = 0.15
+#: rad: the upright-trunk continuation's step of the trunk-pitch bound (:func:`trunk_continuation`;
+#: DARwIn's CB1 at the home COM, from its free optimum's 124 deg to 60 deg: docs/stepping.md)
+TRUNK_RUNG = np.radians(10.0)
 
 STEP_SCHEMA = pa.schema(
     [
@@ -391,6 +394,34 @@ def cb1_continuation(
     return solve_point(tr, par, direction, first).after(first)
 
 
+def trunk_continuation(
+    cfg: StepConfig, tr: Transcription, par: np.ndarray, kind: str, direction: str,
+    continuation: bool = True,
+) -> PointResult:  # fmt: skip
+    """A cold start of the upright-trunk variant (``cfg.trunk_pitch``) at ``par``: the point
+    without the bound by its own :func:`cold_start`, then the bound from that optimum's largest
+    trunk pitch down to the label set's in TRUNK_RUNG steps, each solve warm from the last (its
+    multipliers carried onto the bound's rows), the last at ``cfg.trunk_pitch``; a failed solve
+    ends it with its status (the time of every solve counted). A cold start with the bound on
+    ended at the iteration limit where this converges (DARwIn's CB1 at home: docs/stepping.md)."""
+    free_cfg = replace(cfg, trunk_pitch=None)
+    last_tr = transcription(free_cfg, make_problem(free_cfg, kind))
+    res = cold_start(free_cfg, last_tr, par, kind, direction, continuation)
+    if res.status != "ok":
+        return res
+    reached = tr.path_extreme(res.w, "trunk pitch")  # rad, the free optimum's
+    rungs = [reached - TRUNK_RUNG * k for k in range(1, int(reached / TRUNK_RUNG) + 1)]
+    for bound in [b for b in rungs if b > cfg.trunk_pitch] + [cfg.trunk_pitch]:
+        rung_cfg = replace(cfg, trunk_pitch=bound)
+        rung_tr = tr if bound == cfg.trunk_pitch else transcription(
+            rung_cfg, make_problem(rung_cfg, kind))  # fmt: skip
+        res.multipliers = rung_tr.carry_multipliers(last_tr, res.multipliers)
+        res, last_tr = solve_point(rung_tr, par, direction, res).after(res), rung_tr
+        if res.status != "ok":
+            break
+    return res
+
+
 def cold_start(
     cfg: StepConfig, tr: Transcription, par: np.ndarray, kind: str, direction: str,
     continuation: bool = True,
@@ -400,8 +431,10 @@ def cold_start(
     (directly, and where that fails and ``continuation`` by its continuation: the human's DS
     converges directly at 0.55 m, its continuation stalls at a few mm; DARwIn's, by the
     continuation only before the start postures of 2026-12-25, now directly too;
-    docs/stepping.md)."""
+    docs/stepping.md), and a two-legged upright-trunk point (by :func:`trunk_continuation`)."""
     two_legs = cfg.family == catalogue.TWO_LEG
+    if two_legs and cfg.trunk_pitch is not None:
+        return trunk_continuation(cfg, tr, par, kind, direction, continuation)
     if two_legs and kind == "cb1":
         return cb1_continuation(cfg, tr, par, direction)
     res = solve_point(tr, par, direction, None)
@@ -746,7 +779,8 @@ def touchdown_s(row: dict) -> float | None:
 def combine(model: str, paths: list[Path], out: Path) -> Path:
     """The rows of a model's stored label sets (each of some boundaries, all at one step length
     and arms; their part files too) as one file, for the report (:data:`SHIPPED`); a one-line
-    ValueError for a set of another model, step length or arms, or two rows of one point."""
+    ValueError for a set of another model, stance, step length, arms, shortest swing or trunk
+    bound, or two rows of one point."""
     rows: dict[tuple, dict] = {}
     for p in map(Path, paths):
         stored, _ = ds.read_all(p, model, model_hash(model), STEP_SCHEMA)
@@ -754,7 +788,7 @@ def combine(model: str, paths: list[Path], out: Path) -> Path:
             raise ValueError(f"{p}: no label set there")
         for r in stored:
             first = next(iter(rows.values()), r)
-            for k in ("step_length", "arms"):
+            for k in ("stance", "step_length", "arms", "min_swing_time", "trunk_pitch"):
                 if r[k] != first[k]:
                     raise ValueError(f"{p}: {k} {r[k]!r}, the other sets' {first[k]!r}")
             if ds.key(r) in rows:

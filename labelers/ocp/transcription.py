@@ -583,6 +583,14 @@ class Transcription:
                 rows[f"range {name}"] = hit
         return {k: (float(sec[v][0]), float(sec[v][-1])) for k, v in rows.items() if v.any()}
 
+    def path_extreme(self, w: np.ndarray, name: str) -> float:
+        """The largest magnitude of the path rows called ``name`` along the solution ``w`` on the
+        re-check grid (a one-line ValueError where there are none)."""
+        rows = [i for i, n in enumerate(self.path_names) if n == name]
+        if not rows:
+            raise ValueError(f"the transcription has no {name!r} rows")
+        return float(np.abs(self._path_values(*self.spline(w, self.substeps))[rows]).max())
+
     def com(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """The problem's ``[x_C, y_C, xd_C, yd_C]`` of one numeric state."""
         return np.array(self._com(q, qd)).ravel()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from bobgym import catalogue
@@ -285,6 +287,52 @@ def test_a_cold_two_legged_cb1_point_starts_with_the_shortest_swing(monkeypatch)
     assert calls == [(short, 0.0, None)]
 
 
+def test_a_cold_upright_trunk_point_tightens_the_bound_from_the_free_optimum(monkeypatch) -> None:
+    """A two-legged point of the upright-trunk variant with no neighbour: the point without the
+    bound by its own start (CB1: the short swing first), then the bound from the free optimum's
+    largest trunk pitch down in TRUNK_RUNG steps to the set's, each warm from the last with its
+    multipliers carried over; a failed rung ends the point with its status, every solve's time
+    counted. A cold start with the bound on ended at the iteration limit where this converges
+    (DARwIn's CB1 at home, docs/stepping.md)."""
+    from types import SimpleNamespace
+
+    from bobgym.labelers.ocp.transcription import PointResult
+
+    calls, carried, fail_at = [], [], []
+
+    def fake_transcription(cfg, problem):
+        def carry(other, multipliers):
+            carried.append((other.problem.trunk_pitch, problem.trunk_pitch))
+            return multipliers
+
+        return SimpleNamespace(problem=problem, carry_multipliers=carry,
+                               path_extreme=lambda w, name: 0.85)  # fmt: skip
+
+    def fake(tr, par, direction, warm):
+        p = tr.problem
+        calls.append((p.min_swing_time, p.trunk_pitch, None if warm is None else warm.w[0]))
+        status = "max_iter" if p.trunk_pitch in fail_at else "ok"
+        w = np.full(3, len(calls), dtype=float)  # which solve it came from
+        return PointResult(status, 0.5, 0.5, 2.0, 10, 0.1, "pin", w, (w, w))
+
+    monkeypatch.setattr(st, "solve_point", fake)
+    monkeypatch.setattr(st, "transcription", fake_transcription)
+    cfg = st.StepConfig("darwin", 0.057, boundaries=("cb1",), trunk_pitch=0.6)
+    tr = fake_transcription(cfg, st.make_problem(cfg, "cb1"))
+    par = np.zeros(4)
+    res = st.cold_start(cfg, tr, par, "cb1", "max")
+    rung = 0.85 - st.TRUNK_RUNG
+    short, swing = st.CB1_FIRST_SWING, cfg.min_swing_time
+    assert calls == [(short, None, None), (swing, None, 1.0), (swing, rung, 2.0), (swing, 0.6, 3.0)]
+    assert carried == [(None, rung), (rung, 0.6)]
+    assert res.status == "ok" and res.solve_s == 8.0 and res.iterations == 40
+    calls.clear()
+    fail_at.append(rung)
+    res = st.cold_start(cfg, tr, par, "cb1", "max")
+    assert [c[1] for c in calls] == [None, None, rung]
+    assert res.status == "max_iter" and res.solve_s == 6.0
+
+
 def test_a_point_whose_warm_solve_fails_is_solved_cold(monkeypatch) -> None:
     """Measured: DARwIn's SS min 1 cm behind home, warm from home, ends ``infeasible`` (175
     iterations) where a cold start converges (-0.419 m/s, 86). A failed warm solve is tried
@@ -563,7 +611,8 @@ def test_the_shipped_label_sets_are_of_the_current_model_and_nest(model: str) ->
 
 def test_the_report_draws_the_shipped_label_sets_and_combine_refuses_a_mix(tmp_path) -> None:
     """Without label sets in the given directory the report draws the shipped ones (a fresh
-    clone's report has the regions); combining sets of two models is refused in one line."""
+    clone's report has the regions); combining sets of two models, or of two trunk bounds, is
+    refused in one line."""
     text = st.report_section(tmp_path / "out", directory=tmp_path)
     for model in ("darwin", "human_step"):
         assert (
@@ -577,3 +626,9 @@ def test_the_report_draws_the_shipped_label_sets_and_combine_refuses_a_mix(tmp_p
     assert all(r[-1] == "-" for r in rows if r[0] in ("ss", "ds"))  # no step in a balanced region
     with pytest.raises(ValueError, match="model"):
         st.combine("darwin", [st.SHIPPED / "human_step.steps.parquet"], tmp_path / "mix.parquet")
+    shipped = st.SHIPPED / "darwin.steps.parquet"
+    row = pq.read_table(shipped).to_pylist()[0]
+    upright = dict(row, x=row["x"] + 1.0, trunk_pitch=1.0)  # another point of another variant
+    pq.write_table(pa.Table.from_pylist([upright], schema=st.STEP_SCHEMA), tmp_path / "up.parquet")
+    with pytest.raises(ValueError, match="trunk_pitch 1.0, the other sets' None"):
+        st.combine("darwin", [shipped, tmp_path / "up.parquet"], tmp_path / "mix.parquet")
