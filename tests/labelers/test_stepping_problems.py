@@ -581,6 +581,25 @@ def test_darwin_s_cb1_at_home_converges_from_the_short_swing_and_is_beyond_its_s
     assert cb1["horizon_s"] * st.TOUCHDOWN == pytest.approx(cfg.min_swing_time, abs=5e-3)
 
 
+@pytest.mark.slow
+def test_darwin_s_upright_cb1_at_home_converges_by_the_trunk_continuation() -> None:
+    """The upright-trunk variant's CB1 at the home COM, cold: by :func:`trunk_continuation` it
+    converges with the trunk within the bound, a little below the free CB1 (measured 0.531
+    against 0.551 m/s, 466 s; cold with the bound on, the start ended at the iteration limit;
+    docs/stepping.md)."""
+    bound = np.radians(60.0)
+    cfg = st.StepConfig("darwin", 0.057, swing=(0.0, 0.01), boundaries=("cb1",), trunk_pitch=bound)
+    problem = st.make_problem(cfg, "cb1")
+    tr = st.transcription(cfg, problem)
+    x = round(problem.home_x(), 6)
+    res = st.cold_start(
+        cfg, tr, st._with_x(problem, st.parameters(cfg, problem, x), x), "cb1", "max"
+    )
+    assert res.status == "ok", (res.status, res.worst)
+    assert tr.path_extreme(res.w, "trunk pitch") <= bound + 1e-3
+    assert 0.5 < res.value < 0.551
+
+
 def test_a_label_set_of_another_trunk_bound_is_not_resumed(tmp_path) -> None:
     """The trunk-pitch bound is one of a label set's options: rows without it are not resumed by
     a sweep with it (one line naming the option)."""
