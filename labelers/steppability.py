@@ -730,7 +730,8 @@ def summarize(cfg: StepConfig, rows: list[dict], wall_s: float) -> dict:
 
 
 def plot(regions: StepRegions, path: Path, title: str | None = None) -> None:
-    """The label set's balanced / steppable / falling regions in the (x, xdot) plane (PNG)."""
+    """The label set's balanced / steppable / falling regions in the (x, xdot) plane (PNG); a
+    boundary without a value anywhere is left out (and out of the legend)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -740,7 +741,8 @@ def plot(regions: StepRegions, path: Path, title: str | None = None) -> None:
 
     keys = {"ss": "ss_bsb", "ds": "ds_bsb", "cb1": "cb1", "sub": "sub"}
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    plot_regions(ax, regions.x, {keys[b]: v for b, v in regions.bounds.items()})
+    drawn = {b: v for b, v in regions.bounds.items() if not np.isnan(np.asarray(v, float)).all()}
+    plot_regions(ax, regions.x, {keys[b]: v for b, v in drawn.items()})  # a boundary with values
     o = regions.options
     ax.set_title(title or f"{regions.model}: step {o['step_length']} m, arms {o['arms']}")
     fig.tight_layout()

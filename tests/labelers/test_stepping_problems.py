@@ -651,3 +651,23 @@ def test_the_report_draws_the_shipped_label_sets_and_combine_refuses_a_mix(tmp_p
     pq.write_table(pa.Table.from_pylist([upright], schema=st.STEP_SCHEMA), tmp_path / "up.parquet")
     with pytest.raises(ValueError, match="trunk_pitch 1.0, the other sets' None"):
         st.combine("darwin", [shipped, tmp_path / "up.parquet"], tmp_path / "mix.parquet")
+
+
+def test_the_regions_figure_leaves_out_a_boundary_without_values(tmp_path, monkeypatch) -> None:
+    """A label set without one boundary (the upright variant's DS, docs/stepping.md) draws, and
+    names in its legend, only the boundaries it has."""
+    from bobgym.labelers.analysis import step_plots
+
+    drawn = []
+    real = step_plots.plot_regions
+    monkeypatch.setattr(
+        step_plots,
+        "plot_regions",
+        lambda ax, x, regions: drawn.append(set(regions)) or real(ax, x, regions),
+    )
+    reg = st.load_steps(st.SHIPPED / "darwin.steps.parquet", "darwin")
+    st.plot(reg, tmp_path / "all.png")
+    reg.bounds["ds"] = tuple(np.full_like(v, np.nan) for v in reg.bounds["ds"])
+    st.plot(reg, tmp_path / "no_ds.png")
+    assert drawn == [{"ss_bsb", "ds_bsb", "sub", "cb1"}, {"ss_bsb", "sub", "cb1"}]
+    assert (tmp_path / "no_ds.png").stat().st_size > 0
