@@ -116,6 +116,8 @@ STEP_SCHEMA = pa.schema(
 SET_OPTIONS = (
     "stance", "step_length", "swing_dx", "swing_dz", "arms", "min_swing_time", "trunk_pitch",
 )  # fmt: skip
+#: the set options all the sets of one combined file share (the swing foot differs: DS has none)
+COMBINED_OPTIONS = tuple(k for k in SET_OPTIONS if not k.startswith("swing"))
 
 
 @dataclass(frozen=True)
@@ -790,7 +792,7 @@ def combine(model: str, paths: list[Path], out: Path) -> Path:
             raise ValueError(f"{p}: no label set there")
         for r in stored:
             first = next(iter(rows.values()), r)
-            for k in ("stance", "step_length", "arms", "min_swing_time", "trunk_pitch"):
+            for k in COMBINED_OPTIONS:
                 if r[k] != first[k]:
                     raise ValueError(f"{p}: {k} {r[k]!r}, the other sets' {first[k]!r}")
             if ds.key(r) in rows:
